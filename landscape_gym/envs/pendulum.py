@@ -1,0 +1,183 @@
+"""The inverted pendulum of Hämäläinen et al. (§3, eqs 1–2): dynamics, costs and a Gymnasium env.
+
+Holds:
+
+- :class:`PendulumParams`: the physical constants (δ = 0.1, l = 0.2, g = 0.981) and PD gains of §5.
+- :func:`pendulum_step`: one step of eqs 1–2 for arrays of any shape; works on numpy arrays and on torch
+  tensors alike (it only uses ``+ * sin``), which is what makes the batched simulator in
+  :mod:`landscape_gym.objectives.pendulum` both vectorized over K points and differentiable.
+- :func:`pd_torque`: the §5 PD controller ``τ = kp (ᾱ − α) + kd ω`` (kp = 1, kd = −1), using the state
+  before the step.
+- :func:`step_cost` / :func:`step_reward`: the per-step terms of eq 3 (``α² + w τ²``) and eq 4
+  (``exp(−α²) + w exp(−τ²)``).
+- :class:`InvertedPendulumEnv`: a Gymnasium env over the same functions, registered as
+  ``landscape_gym/InvertedPendulum-v0``.
+
+State convention: the state after step ``t`` is ``(α_t, ω_t)``; ``ω_t = ω_{t−1} + δ (τ_t + ½ l g sin α_{t−1})``
+then ``α_t = α_{t−1} + δ ω_t`` (semi-implicit Euler, as eqs 1–2 read). α = 0 is upright.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+__all__ = [
+    "ACTION_MODES",
+    "REWARD_MODES",
+    "InvertedPendulumEnv",
+    "PendulumParams",
+    "pd_torque",
+    "pendulum_step",
+    "step_cost",
+    "step_reward",
+]
+
+ACTION_MODES: tuple[str, ...] = ("torque", "target_angle")
+REWARD_MODES: tuple[str, ...] = ("cost", "reward")
+
+
+@dataclass(frozen=True)
+class PendulumParams:
+    """Physical constants of §3 and the PD gains of §5."""
+
+    dt: float = 0.1
+    """Simulation timestep δ (s)."""
+    length: float = 0.2
+    """Pendulum length l."""
+    gravity: float = 0.981
+    """Gravity g (the paper's scaled value)."""
+    kp: float = 1.0
+    """Proportional gain of the target-angle controller (§5)."""
+    kd: float = -1.0
+    """Derivative gain of the target-angle controller (§5): ``τ = kp (ᾱ − α) + kd ω``."""
+
+
+def _sin(x: Any) -> Any:
+    return x.sin() if hasattr(x, "sin") and not isinstance(x, np.ndarray | float) else np.sin(x)
+
+
+def pendulum_step(alpha: Any, omega: Any, torque: Any, params: PendulumParams = PendulumParams()) -> tuple:
+    """Advance eqs 1–2 by one step; returns ``(alpha, omega)`` after the step.
+
+    >>> pendulum_step(np.array([0.0]), np.array([0.0]), np.array([1.0]))
+    (array([0.01]), array([0.1]))
+    """
+    omega_next = omega + params.dt * (torque + 0.5 * params.length * params.gravity * _sin(alpha))
+    alpha_next = alpha + params.dt * omega_next
+    return alpha_next, omega_next
+
+
+def pd_torque(target: Any, alpha: Any, omega: Any, params: PendulumParams = PendulumParams()) -> Any:
+    """Torque of the §5 PD controller toward the target angle ``target`` from the state before the step."""
+    return params.kp * (target - alpha) + params.kd * omega
+
+
+def step_cost(alpha: Any, action_for_cost: Any, w: float) -> Any:
+    """Per-step cost of eq 3: ``α_t² + w τ_t²``."""
+    return alpha**2 + w * action_for_cost**2
+
+
+def step_reward(alpha: Any, action_for_cost: Any, w: float) -> Any:
+    """Per-step reward of eq 4: ``exp(−α_t²) + w exp(−τ_t²)`` (each term in [0, 1])."""
+    if isinstance(alpha, np.ndarray | float):
+        return np.exp(-(alpha**2)) + w * np.exp(-(action_for_cost**2))
+    return (-(alpha**2)).exp() + w * (-(action_for_cost**2)).exp()
+
+
+class InvertedPendulumEnv(gym.Env[np.ndarray, np.ndarray]):
+    """The paper's inverted pendulum as a Gymnasium env (observation ``[α, ω]``, one action).
+
+    The reward of a step is minus the eq-3 cost (``reward_mode="cost"``) or the eq-4 reward
+    (``reward_mode="reward"``); ``info["cost_terms"]`` holds the non-negative terms ``{"angle": α²,
+    "torque": τ²}`` so that :mod:`landscape_gym.wrappers` can reformulate them. The env has no
+    termination of its own (the paper adds it as a reformulation: use the termination wrapper) and
+    is truncated by ``max_episode_steps`` (default 100) when made through ``gymnasium.make``.
+
+    Args:
+        action_mode: ``"torque"`` (the action is τ) or ``"target_angle"`` (the action is ᾱ, turned
+            into τ by the §5 PD controller from the state before the step).
+        reward_mode: ``"cost"`` or ``"reward"``.
+        w: action-cost weight of eqs 3–4.
+        action_cost_on: ``"torque"`` (as eq 3 reads: the cost is on the resulting τ) or ``"action"``
+            (on ᾱ itself). Only differs for ``action_mode="target_angle"``.
+        initial_angle: α₀ of every reset (ω₀ = 0). ``reset_noise_scale`` adds uniform noise in
+            ``[−scale, scale]`` to α₀, drawn from the env's seeded RNG (0 keeps resets identical).
+        max_torque: bound of the action space (the dynamics are not clipped).
+
+    Example:
+        >>> import gymnasium as gym
+        >>> import landscape_gym  # registers the env
+        >>> env = gym.make("landscape_gym/InvertedPendulum-v0", initial_angle=0.5)
+        >>> obs, info = env.reset(seed=0)
+        >>> obs
+        array([0.5, 0. ])
+        >>> obs, reward, terminated, truncated, info = env.step(np.array([0.0]))
+        >>> round(float(obs[0]), 6), round(reward, 6)
+        (0.50047, -0.250471)
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        action_mode: str = "torque",
+        reward_mode: str = "cost",
+        w: float = 1.0,
+        action_cost_on: str = "torque",
+        initial_angle: float = 0.0,
+        reset_noise_scale: float = 0.0,
+        max_torque: float = 10.0,
+        params: PendulumParams | None = None,
+    ) -> None:
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"`action_mode` should be one of {ACTION_MODES}. Received {action_mode!r}")
+        if reward_mode not in REWARD_MODES:
+            raise ValueError(f"`reward_mode` should be one of {REWARD_MODES}. Received {reward_mode!r}")
+        if action_cost_on not in ("torque", "action"):
+            raise ValueError(f"`action_cost_on` should be one of ('torque', 'action'). Received {action_cost_on!r}")
+        if not np.isfinite(w) or w < 0:
+            raise ValueError(f"`w` should be a finite number >= 0. Received {w}")
+        if reset_noise_scale < 0:
+            raise ValueError(f"`reset_noise_scale` should be >= 0. Received {reset_noise_scale}")
+        if max_torque <= 0:
+            raise ValueError(f"`max_torque` should be > 0. Received {max_torque}")
+        self.action_mode = action_mode
+        self.reward_mode = reward_mode
+        self.w = float(w)
+        self.action_cost_on = action_cost_on
+        self.initial_angle = float(initial_angle)
+        self.reset_noise_scale = float(reset_noise_scale)
+        self.params = params or PendulumParams()
+        high = np.float64(max_torque if action_mode == "torque" else np.pi)
+        self.action_space = spaces.Box(-high, high, shape=(1,), dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
+        self.state = np.zeros(2)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        alpha0 = self.initial_angle
+        if options and "initial_angle" in options:
+            alpha0 = float(options["initial_angle"])
+        if self.reset_noise_scale > 0:
+            alpha0 += float(self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale))
+        self.state = np.array([alpha0, 0.0])
+        return self.state.copy(), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        alpha, omega = self.state
+        torque = pd_torque(a, alpha, omega, self.params) if self.action_mode == "target_angle" else a
+        alpha_n, omega_n = pendulum_step(alpha, omega, torque, self.params)
+        self.state = np.array([alpha_n, omega_n])
+        cost_action = a if (self.action_cost_on == "action" and self.action_mode == "target_angle") else torque
+        if self.reward_mode == "cost":
+            reward = -float(step_cost(alpha_n, cost_action, self.w))
+        else:
+            reward = float(step_reward(alpha_n, cost_action, self.w))
+        info = {"torque": float(torque), "cost_terms": {"angle": float(alpha_n**2), "torque": float(cost_action**2)}}
+        return self.state.copy(), reward, False, False, info

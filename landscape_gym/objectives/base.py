@@ -1,0 +1,126 @@
+"""The objective contract: a batch of parameter vectors in, one number per vector out.
+
+Holds:
+
+- :class:`Objective`: the base class every objective derives from. ``objective(X)`` takes ``X`` of
+  shape ``(K, d)`` and returns ``(K,)`` float64 values; it validates the input once and then calls the
+  subclass's ``_evaluate``. ``dim``, ``center`` (the point a landscape is drawn around, e.g. the known
+  optimum) and ``sense`` (``"min"`` for a cost, ``"max"`` for a reward or return) are plain attributes.
+- :class:`TorchObjective`: an objective written as a differentiable torch function, so that
+  :mod:`landscape_gym.analysis` can take its Hessian with autograd.
+- :func:`check_points`: the shared input validation.
+
+Values of ``NaN`` mean "this point failed or was not evaluated"; they are never encoded as ``<= 0``,
+because returns can be negative.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+__all__ = ["SENSES", "Objective", "TorchObjective", "check_points", "check_sense"]
+
+Sense = Literal["min", "max"]
+SENSES: tuple[str, ...] = ("min", "max")
+
+
+def check_sense(sense: str) -> Sense:
+    """Validate an optimization sense (``"min"`` for costs, ``"max"`` for rewards)."""
+    if sense not in SENSES:
+        raise ValueError(f"`sense` should be one of {SENSES}. Received {sense!r}")
+    return sense  # type: ignore[return-value]
+
+
+def check_points(X: Any, dim: int, name: str = "X") -> np.ndarray:
+    """Return ``X`` as a float64 array of shape ``(K, dim)``; a single ``(dim,)`` vector is refused.
+
+    Raises ``ValueError`` naming ``name`` for a wrong shape or non-finite entries.
+    """
+    arr = np.asarray(X, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != dim:
+        raise ValueError(
+            f"`{name}` should have shape (K, {dim}) (a batch of K parameter vectors). Received shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=1)))
+        raise ValueError(f"`{name}` should be finite. Received {bad} row(s) with NaN or inf")
+    return arr
+
+
+class Objective:
+    """A batched objective ``(K, d) -> (K,)``.
+
+    Subclasses set ``dim``, ``center``, ``sense`` and ``name`` and implement ``_evaluate(X)`` for an
+    already validated float64 array. ``label`` names the quantity for plots ("cost", "reward",
+    "mean return").
+
+    Example:
+        >>> import numpy as np
+        >>> class Sphere(Objective):
+        ...     def __init__(self, dim):
+        ...         super().__init__(dim=dim, center=np.zeros(dim), sense="min", name="sphere")
+        ...     def _evaluate(self, X):
+        ...         return (X**2).sum(axis=1)
+        >>> Sphere(3)(np.array([[1.0, 2.0, 0.0], [0.0, 0.0, 0.0]]))
+        array([5., 0.])
+    """
+
+    def __init__(
+        self,
+        *,
+        dim: int,
+        center: np.ndarray,
+        sense: str,
+        name: str,
+        label: str | None = None,
+    ) -> None:
+        if int(dim) < 1:
+            raise ValueError(f"`dim` should be >= 1. Received {dim}")
+        self.dim = int(dim)
+        center = np.asarray(center, dtype=np.float64)
+        if center.shape != (self.dim,):
+            raise ValueError(f"`center` should have shape ({self.dim},). Received {center.shape}")
+        self.center = center
+        self.sense: Sense = check_sense(sense)
+        self.name = name
+        self.label = label or ("cost" if self.sense == "min" else "reward")
+
+    def __call__(self, X: Any) -> np.ndarray:
+        """Evaluate a batch of parameter vectors; returns float64 values of shape ``(K,)``."""
+        arr = check_points(X, self.dim)
+        values = np.asarray(self._evaluate(arr), dtype=np.float64)
+        if values.shape != (arr.shape[0],):
+            raise RuntimeError(
+                f"{type(self).__name__}._evaluate returned shape {values.shape}, expected ({arr.shape[0]},)"
+            )
+        return values
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def metadata(self) -> dict[str, Any]:
+        """Plain-data description stored with every landscape (JSON-serializable)."""
+        return {"name": self.name, "dim": self.dim, "sense": self.sense, "label": self.label}
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r}, dim={self.dim}, sense={self.sense!r})"
+
+
+class TorchObjective(Objective):
+    """An objective defined by a differentiable torch function ``torch_forward(X: (K, d)) -> (K,)``.
+
+    ``__call__`` runs it in float64 without autograd; :func:`landscape_gym.analysis.hessian` runs it
+    with autograd. torch is imported only when the objective is evaluated.
+    """
+
+    def torch_forward(self, X: Any) -> Any:  # X: torch.Tensor (K, d) float64 -> (K,)
+        raise NotImplementedError
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.no_grad():
+            out = self.torch_forward(torch.from_numpy(X))
+        return out.detach().cpu().numpy().astype(np.float64)
