@@ -1,0 +1,250 @@
+"""Planes to slice an objective along: a center and two directions.
+
+Holds:
+
+- :class:`Plane`: ``center`` x*, directions ``u`` and ``v`` (plain arrays), how they were made
+  (``normalization``, ``seed``, ``kind``), and :meth:`Plane.points` that lays a grid on it.
+- :func:`random_plane`: the random plane of Li et al. (2018) as used by Hämäläinen et al., with the
+  normalizations
+
+  * ``"unit"``: Gaussian directions made exactly orthonormal by QR;
+  * ``"mean_length"``: elements uniform in [−1, 1], ``v`` orthogonalized against ``u``, both rescaled to
+    the mean of their sampled lengths (§10.3; keeps the scale of features that unit length hides in high
+    dimension);
+  * ``"filter"`` and ``"layer"`` (Li et al.): for a list of parameter tensors (``shapes``), each filter
+    (one output neuron: a row of a weight matrix, the first axis of a conv kernel) or each whole tensor
+    of the direction gets the norm of the same filter/tensor of ``center``. Biases and other 1-D tensors
+    are set to zero (``bias="zero"``, Li's ``--xignore biasbn``) or copied from ``center``
+    (``bias="copy"``, Li's default). ``v`` is orthogonalized against ``u`` inside each filter/tensor
+    before rescaling, so ``u ⟂ v`` exactly wherever a group has two or more elements.
+  * ``"none"``: raw Gaussian directions (``v`` orthogonalized), no rescaling.
+
+- :func:`plane_from_directions`, :func:`eigenvector_plane` (the lowest and highest curvature
+  eigenvectors of a Hessian, §10.5) and :func:`pca_plane` (the two principal components of an
+  optimization path).
+
+Directions are drawn from ``numpy.random.default_rng(seed)`` only, so the same seed gives the same
+plane in every process and at every training step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "BIAS_MODES",
+    "NORMALIZATIONS",
+    "Plane",
+    "eigenvector_plane",
+    "pca_plane",
+    "plane_from_directions",
+    "random_plane",
+]
+
+NORMALIZATIONS: tuple[str, ...] = ("unit", "mean_length", "filter", "layer", "none")
+BIAS_MODES: tuple[str, ...] = ("zero", "copy")
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A 2D plane ``center + a·u + b·v`` through parameter space."""
+
+    center: np.ndarray
+    """The point the slice is centered on, shape (d,)."""
+    u: np.ndarray
+    """First direction (the slice's first axis), shape (d,)."""
+    v: np.ndarray
+    """Second direction (the slice's second axis), shape (d,)."""
+    normalization: str = "unit"
+    """How the directions were scaled (one of NORMALIZATIONS, or "custom")."""
+    seed: int | None = None
+    """Seed the directions were drawn with (None for non-random planes)."""
+    kind: str = "random"
+    """"random", "eigenvector", "pca" or "custom"."""
+    info: dict[str, Any] = field(default_factory=dict)
+    """Extra plain-data facts (e.g. the eigenvalues an eigenvector plane was built from)."""
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.center, dtype=np.float64)
+        u = np.asarray(self.u, dtype=np.float64)
+        v = np.asarray(self.v, dtype=np.float64)
+        if c.ndim != 1:
+            raise ValueError(f"`center` should be a vector of shape (d,). Received shape {c.shape}")
+        for name, arr in (("u", u), ("v", v)):
+            if arr.shape != c.shape:
+                raise ValueError(f"`{name}` should have the shape of `center` {c.shape}. Received {arr.shape}")
+        for name, arr in (("center", c), ("u", u), ("v", v)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"`{name}` should be finite")
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "u", u)
+        object.__setattr__(self, "v", v)
+
+    @property
+    def dim(self) -> int:
+        return int(self.center.shape[0])
+
+    @property
+    def basis(self) -> np.ndarray:
+        """The (d, 2) matrix ``[u v]``."""
+        return np.stack([self.u, self.v], axis=1)
+
+    def points(self, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+        """Grid points ``center + alpha[i] u + beta[j] v`` in row-major (i, j) order, shape (n_a·n_b, d)."""
+        a, b = np.meshgrid(np.asarray(alpha, float), np.asarray(beta, float), indexing="ij")
+        return self.center + a.reshape(-1, 1) * self.u + b.reshape(-1, 1) * self.v
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-friendly description without the (large) arrays."""
+        return {"normalization": self.normalization, "seed": self.seed, "kind": self.kind, "info": self.info}
+
+
+def _check_center(center: Any) -> np.ndarray:
+    c = np.asarray(center, dtype=np.float64)
+    if c.ndim != 1 or c.size == 0:
+        raise ValueError(f"`center` should be a non-empty vector of shape (d,). Received shape {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("`center` should be finite")
+    return c
+
+
+def _orthogonalize(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``v`` minus its projection on ``u`` (returned unchanged where ``u`` is zero)."""
+    uu = float(u @ u)
+    return v if uu == 0.0 else v - (float(u @ v) / uu) * u
+
+
+def _groups(shapes: Sequence[Sequence[int]], d: int, normalization: str) -> list[tuple[slice, bool]]:
+    """Flat index ranges of each filter (or each tensor) and whether it is a 1-D (bias-like) tensor."""
+    groups: list[tuple[slice, bool]] = []
+    offset = 0
+    for shape in shapes:
+        shape = tuple(int(s) for s in shape)
+        n = int(np.prod(shape)) if shape else 1
+        is_bias = len(shape) <= 1
+        if is_bias or normalization == "layer":
+            groups.append((slice(offset, offset + n), is_bias))
+        else:
+            per_filter = n // shape[0]
+            for k in range(shape[0]):
+                groups.append((slice(offset + k * per_filter, offset + (k + 1) * per_filter), False))
+        offset += n
+    if offset != d:
+        raise ValueError(f"`shapes` should cover the {d} entries of `center`. They cover {offset}")
+    return groups
+
+
+def random_plane(
+    center: Any,
+    seed: int = 0,
+    normalization: str = "unit",
+    shapes: Sequence[Sequence[int]] | None = None,
+    bias: str = "zero",
+) -> Plane:
+    """Draw a random plane through ``center``.
+
+    Args:
+        center: the slice center x*, shape (d,).
+        seed: seed of the directions (``numpy.random.default_rng``).
+        normalization: one of ``NORMALIZATIONS`` (see the module docstring).
+        shapes: shapes of the parameter tensors that ``center`` concatenates (flattened in C order),
+            required for ``"filter"`` and ``"layer"``.
+        bias: ``"zero"`` or ``"copy"``: what ``"filter"``/``"layer"`` do with 1-D tensors.
+
+    Example:
+        >>> p = random_plane(np.zeros(5), seed=0)
+        >>> bool(np.isclose(p.u @ p.v, 0.0)), bool(np.isclose(p.u @ p.u, 1.0))
+        (True, True)
+    """
+    c = _check_center(center)
+    if normalization not in NORMALIZATIONS:
+        raise ValueError(f"`normalization` should be one of {NORMALIZATIONS}. Received {normalization!r}")
+    if bias not in BIAS_MODES:
+        raise ValueError(f"`bias` should be one of {BIAS_MODES}. Received {bias!r}")
+    d = c.shape[0]
+    if d < 2 and normalization in ("unit", "mean_length", "none"):
+        raise ValueError(f"a random plane needs `center` of dimension >= 2. Received dimension {d}")
+    rng = np.random.default_rng(seed)
+    info: dict[str, Any] = {}
+
+    if normalization == "unit":
+        q, _ = np.linalg.qr(rng.standard_normal((d, 2)))
+        u, v = q[:, 0].copy(), q[:, 1].copy()
+    elif normalization == "mean_length":
+        u = rng.uniform(-1.0, 1.0, d)
+        v = rng.uniform(-1.0, 1.0, d)
+        mean_len = 0.5 * (np.linalg.norm(u) + np.linalg.norm(v))
+        v = _orthogonalize(u, v)
+        u = u * (mean_len / np.linalg.norm(u))
+        v = v * (mean_len / np.linalg.norm(v))
+        info["mean_length"] = float(mean_len)
+    elif normalization == "none":
+        u = rng.standard_normal(d)
+        v = _orthogonalize(u, rng.standard_normal(d))
+    else:
+        if shapes is None:
+            raise ValueError(f"`shapes` (the parameter tensor shapes) is required for normalization={normalization!r}")
+        u = rng.standard_normal(d)
+        v = rng.standard_normal(d)
+        for sl, is_bias in _groups(shapes, d, normalization):
+            if is_bias:
+                u[sl] = 0.0 if bias == "zero" else c[sl]
+                v[sl] = 0.0 if bias == "zero" else c[sl]
+                continue
+            target = np.linalg.norm(c[sl])
+            gu = u[sl]
+            gv = _orthogonalize(gu, v[sl]) if gu.size >= 2 else v[sl]
+            nu, nv = np.linalg.norm(gu), np.linalg.norm(gv)
+            u[sl] = gu * (target / nu) if nu > 0 else 0.0
+            v[sl] = gv * (target / nv) if nv > 0 else 0.0
+        info["bias"] = bias
+        if not np.any(u) or not np.any(v):
+            raise ValueError(
+                f"normalization={normalization!r} gave a zero direction: `center` is zero on every weight tensor "
+                "(filter/layer normalization scales by the center's norms; use 'unit' for an all-zero center)"
+            )
+    return Plane(center=c, u=u, v=v, normalization=normalization, seed=int(seed), kind="random", info=info)
+
+
+def plane_from_directions(center: Any, u: Any, v: Any, kind: str = "custom", **info: Any) -> Plane:
+    """A plane through ``center`` along given directions (used as they are)."""
+    return Plane(center=_check_center(center), u=np.asarray(u, float), v=np.asarray(v, float),
+                 normalization="custom", seed=None, kind=kind, info=dict(info))
+
+
+def eigenvector_plane(center: Any, hessian: Any) -> Plane:
+    """The plane of the lowest- and highest-|curvature| eigenvectors of ``hessian`` (§10.5).
+
+    Along this plane a slice shows the full condition number κ of the Hessian, instead of the
+    optimistic κ_2D ≤ κ of a random plane.
+    """
+    c = _check_center(center)
+    h = np.asarray(hessian, dtype=np.float64)
+    if h.shape != (c.size, c.size):
+        raise ValueError(f"`hessian` should have shape ({c.size}, {c.size}). Received {h.shape}")
+    eigval, eigvec = np.linalg.eigh(0.5 * (h + h.T))
+    order = np.argsort(np.abs(eigval))
+    lo, hi = order[0], order[-1]
+    return Plane(center=c, u=eigvec[:, hi], v=eigvec[:, lo], normalization="unit", seed=None,
+                 kind="eigenvector", info={"eigenvalue_u": float(eigval[hi]), "eigenvalue_v": float(eigval[lo])})
+
+
+def pca_plane(center: Any, path: Any) -> Plane:
+    """The plane of the two principal components of an optimization path (rows = iterates).
+
+    The directions are unit length; ``info["explained_variance_ratio"]`` says how much of the path's
+    spread they capture.
+    """
+    c = _check_center(center)
+    p = np.asarray(path, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != c.size or p.shape[0] < 3:
+        raise ValueError(f"`path` should have shape (n >= 3, {c.size}). Received {p.shape}")
+    centered = p - c
+    _, s, vt = np.linalg.svd(centered - centered.mean(axis=0), full_matrices=False)
+    ratio = (s**2 / max(float(np.sum(s**2)), 1e-300))[:2]
+    return Plane(center=c, u=vt[0], v=vt[1], normalization="unit", seed=None, kind="pca",
+                 info={"explained_variance_ratio": [float(r) for r in ratio]})
