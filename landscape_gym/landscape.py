@@ -177,7 +177,8 @@ class Landscape:
             "objective": self.objective,
             "metadata": self.metadata,
         }
-        atomic_write_bytes(stem.with_name(stem.name + ".json"), json.dumps(doc, indent=2, default=_json_default).encode())
+        text = json.dumps(doc, indent=2, default=_json_default)
+        atomic_write_bytes(stem.with_name(stem.name + ".json"), text.encode())
         return npz
 
 
