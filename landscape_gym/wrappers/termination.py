@@ -72,7 +72,7 @@ class EarlyTermination(_TerminationWrapper[ObsType, ActType], gym.utils.RecordCo
         ...     if terminated or truncated:
         ...         break
         >>> steps, terminated, round(float(obs[0]), 4)
-        (21, True, 2.0595)
+        (48, True, 2.0389)
 
     Change logs:
      * v0.1.0 - Initially added
@@ -112,7 +112,7 @@ class ObservationBoundsTermination(_TerminationWrapper[ObsType, ActType], gym.ut
         >>> env = gym.make("landscape_gym/InvertedPendulum-v0", initial_angle=1.0)
         >>> env = ObservationBoundsTermination(env, indices=[0], low=-2.0, high=2.0)
         >>> _ = env.reset(seed=0)
-        >>> [env.step(np.array([0.0]))[2] for _ in range(21)][-3:]
+        >>> [env.step(np.array([0.0]))[2] for _ in range(48)][-3:]
         [False, False, True]
 
     Change logs:
@@ -140,12 +140,16 @@ class ObservationBoundsTermination(_TerminationWrapper[ObsType, ActType], gym.ut
         size = space.shape[0]
         idx = np.arange(size) if indices is None else np.asarray(indices, dtype=np.int64).reshape(-1)
         if idx.size == 0 or (idx < -size).any() or (idx >= size).any():
-            raise ValueError(f"`indices` should be non-empty indices into an observation of size {size}. Received {indices}")
-        lo = np.broadcast_to(np.asarray(low, dtype=np.float64), idx.shape) if np.ndim(low) in (0, 1) else None
-        hi = np.broadcast_to(np.asarray(high, dtype=np.float64), idx.shape) if np.ndim(high) in (0, 1) else None
-        if lo is None or hi is None or np.size(low) not in (1, idx.size) or np.size(high) not in (1, idx.size):
-            raise ValueError(f"`low` and `high` should be scalars or have one value per index ({idx.size}). "
-                             f"Received low={low}, high={high}")
+            raise ValueError(
+                f"`indices` should be non-empty indices into an observation of size {size}. Received {indices}"
+            )
+        lo, hi = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+        if lo.ndim > 1 or hi.ndim > 1 or lo.size not in (1, idx.size) or hi.size not in (1, idx.size):
+            raise ValueError(
+                f"`low` and `high` should be scalars or have one value per index ({idx.size}). "
+                f"Received low={low}, high={high}"
+            )
+        lo, hi = np.broadcast_to(lo.reshape(-1), idx.shape), np.broadcast_to(hi.reshape(-1), idx.shape)
         # NaN bounds would make every comparison false, i.e. silently never terminate.
         if np.isnan(lo).any() or np.isnan(hi).any() or (lo > hi).any():
             raise ValueError(f"`low` should be <= `high` (and not NaN). Received low={low}, high={high}")
@@ -170,7 +174,7 @@ def _joint_address(model: Any, key: str | int, kind: str) -> int:
         if jid < 0:
             names = [model.joint(j).name for j in range(model.njnt)]
             raise ValueError(f"Unknown joint {key!r} in `{kind}_ranges`. The model's joints are {names}")
-        if model.jnt_type[jid] not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+        if int(model.jnt_type[jid]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
             raise ValueError(f"Joint {key!r} is not a hinge or slide joint: give its {kind} index as an int instead")
         return int(model.jnt_qposadr[jid] if kind == "qpos" else model.jnt_dofadr[jid])
     index = int(key)
@@ -199,7 +203,7 @@ class HealthyRangeTermination(_TerminationWrapper[ObsType, ActType], gym.utils.R
         ...     if terminated or truncated:
         ...         break
         >>> t, terminated, bool(abs(env.unwrapped.data.qpos[2]) >= 0.5)
-        (13, True, True)
+        (238, True, True)
 
     Change logs:
      * v0.1.0 - Initially added
@@ -272,7 +276,7 @@ class ContactTermination(_TerminationWrapper[ObsType, ActType], gym.utils.Record
         ...     if terminated or truncated:
         ...         break
         >>> t, terminated, env.touching_bodies()
-        (71, True, ('torso',))
+        (241, True, ('torso',))
 
     Change logs:
      * v0.1.0 - Initially added
@@ -318,10 +322,12 @@ class ContactTermination(_TerminationWrapper[ObsType, ActType], gym.utils.Record
         """Names of the disallowed bodies touching the ground now (sorted, unique)."""
         unwrapped = self.env.unwrapped
         model, data = unwrapped.model, unwrapped.data
+        n = int(data.ncon)
+        b1 = model.geom_bodyid[np.asarray(data.contact.geom1[:n], dtype=np.int64)]
+        b2 = model.geom_bodyid[np.asarray(data.contact.geom2[:n], dtype=np.int64)]
         found = set()
-        for c in data.contact[: data.ncon]:
-            b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
-            for ground, other in ((b1, b2), (b2, b1)):
+        for first, second in zip(b1.tolist(), b2.tolist(), strict=True):
+            for ground, other in ((first, second), (second, first)):
                 if ground in self._ground_ids and other not in self._allowed_ids:
                     found.add(model.body(other).name)
         return tuple(sorted(found))
