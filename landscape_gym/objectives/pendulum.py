@@ -1,0 +1,280 @@
+"""The paper's pendulum objectives, batched over K parameter vectors and differentiable (torch).
+
+Holds:
+
+- :class:`PendulumTrajectory` (§3.1, §5, §5.1): the parameter vector is an open-loop sequence of T
+  actions (torques, or target angles through the §5 PD controller), or the knots of a Catmull-Rom
+  spline that expands to T actions; every trajectory starts from α₀ = ω₀ = 0, so the optimum is the
+  all-zero vector.
+- :class:`PendulumPolicy` (§3.2): the single parameter θ of the P-controller ``τ = θ·α``, scored by the
+  mean over episodes started from several initial angles.
+
+Both share :func:`simulate`: K (or K × episodes) pendulums stepped together with tensor operations,
+one Python loop over time steps and none over points or episodes.
+
+**Objective kinds.** ``kind="cost"`` sums eq 3 (``α_t² + w τ_t²``) and is minimized; ``kind="reward"``
+sums eq 4 (``exp(−α_t²) + w exp(−τ_t²)``) and is maximized. ``action_cost_on`` says what the action
+term penalizes for target-angle actions: ``"torque"`` (the resulting τ, as eq 3 reads; default) or
+``"action"`` (the target angle ᾱ itself).
+
+**Early termination** (§7, ``termination=2.0`` for the paper's |α| > 2): the step whose resulting state
+violates the bound is the *terminal step*. Its cost or reward is counted, then nothing after it. The
+alive bonus is earned on every non-terminal step (so it sums to ``bonus × (steps before the terminal
+one)``, or ``bonus × T`` if the episode never terminates); the termination penalty is charged once on
+the terminal step. For a cost objective the bonus is subtracted from the cost and the penalty added;
+for a reward objective the other way round, so a reward value is always minus the matching cost
+value. This matches the wrappers in :mod:`landscape_gym.wrappers` applied to
+:class:`~landscape_gym.envs.pendulum.InvertedPendulumEnv`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from landscape_gym.envs.pendulum import PendulumParams, pd_torque, pendulum_step, step_cost, step_reward
+from landscape_gym.objectives.base import TorchObjective
+from landscape_gym.splines import catmull_rom_matrix
+
+__all__ = [
+    "DEFAULT_INITIAL_ANGLES",
+    "KINDS",
+    "PENDULUM_ACTION_SPACES",
+    "PendulumPolicy",
+    "PendulumTrajectory",
+    "Reformulation",
+    "simulate",
+]
+
+KINDS: tuple[str, ...] = ("cost", "reward")
+PENDULUM_ACTION_SPACES: tuple[str, ...] = ("torque", "target_angle")
+DEFAULT_INITIAL_ANGLES: tuple[float, ...] = tuple(float(a) for a in np.linspace(-1.0, 1.0, 10))
+"""Ten initial angles spread evenly over [−1, 1] rad (the paper uses ten; it does not list them)."""
+
+
+@dataclass(frozen=True)
+class Reformulation:
+    """How per-step terms become an episode value (§6–§7)."""
+
+    kind: str = "cost"
+    """"cost" (eq 3, minimized) or "reward" (eq 4, maximized)."""
+    w: float = 1.0
+    """Action-cost weight."""
+    termination: float | None = None
+    """Terminate when |α| exceeds this (the paper: 2.0); None for no termination."""
+    alive_bonus: float = 0.0
+    """Earned on every non-terminal step."""
+    termination_penalty: float = 0.0
+    """Charged on the terminal step."""
+    action_cost_on: str = "torque"
+    """"torque" or "action": what the action term of a target-angle objective penalizes."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"`kind` should be one of {KINDS}. Received {self.kind!r}")
+        if not np.isfinite(self.w) or self.w < 0:
+            raise ValueError(f"`w` should be a finite number >= 0. Received {self.w}")
+        if self.termination is not None and not (np.isfinite(self.termination) and self.termination > 0):
+            raise ValueError(f"`termination` should be None or a bound > 0 on |α|. Received {self.termination}")
+        for name in ("alive_bonus", "termination_penalty"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"`{name}` should be finite. Received {getattr(self, name)}")
+        if self.action_cost_on not in ("torque", "action"):
+            raise ValueError(
+                f"`action_cost_on` should be one of ('torque', 'action'). Received {self.action_cost_on!r}")
+
+    @property
+    def sense(self) -> str:
+        return "min" if self.kind == "cost" else "max"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "w": self.w, "termination": self.termination, "alive_bonus": self.alive_bonus,
+                "termination_penalty": self.termination_penalty, "action_cost_on": self.action_cost_on}
+
+
+def simulate(
+    alpha0: Any,
+    horizon: int,
+    reform: Reformulation,
+    *,
+    actions: Any = None,
+    gain: Any = None,
+    action_space: str = "torque",
+    params: PendulumParams | None = None,
+) -> Any:
+    """Episode values of a batch of pendulums (torch tensors in, a tensor of shape (B,) out).
+
+    Exactly one of ``actions`` (open loop, shape (B, T)) or ``gain`` (P-controller θ, shape (B,)) is given.
+    ``alpha0`` is the initial angle per pendulum, shape (B,); ω₀ = 0.
+    """
+    import torch
+
+    params = params or PendulumParams()
+    alpha = alpha0
+    omega = torch.zeros_like(alpha0)
+    total = torch.zeros_like(alpha0)
+    alive = torch.ones_like(alpha0, dtype=torch.bool)
+    sign = 1.0 if reform.kind == "reward" else -1.0  # +bonus for rewards, −bonus for costs
+    for t in range(horizon):
+        a = actions[:, t] if actions is not None else gain * alpha
+        if action_space == "target_angle":
+            torque = pd_torque(a, alpha, omega, params)
+        else:
+            torque = a
+        alpha, omega = pendulum_step(alpha, omega, torque, params)
+        cost_action = a if (action_space == "target_angle" and reform.action_cost_on == "action") else torque
+        term = step_cost(alpha, cost_action, reform.w) if reform.kind == "cost" else step_reward(
+            alpha, cost_action, reform.w)
+        total = total + torch.where(alive, term, torch.zeros_like(term))
+        if reform.termination is not None:
+            ends = alive & (alpha.abs() > reform.termination)
+            survives = alive & ~ends
+            if reform.alive_bonus:
+                total = total + sign * reform.alive_bonus * survives.to(total.dtype)
+            if reform.termination_penalty:
+                total = total - sign * reform.termination_penalty * ends.to(total.dtype)
+            alive = survives
+            if not bool(alive.any()):
+                break
+        elif reform.alive_bonus:
+            total = total + sign * reform.alive_bonus
+    return total
+
+
+class PendulumTrajectory(TorchObjective):
+    """Open-loop trajectory objective of the pendulum (§3.1, §5, §5.1).
+
+    Args:
+        horizon: number of time steps T.
+        action_space: ``"torque"`` or ``"target_angle"``.
+        kind, w, termination, alive_bonus, termination_penalty, action_cost_on: see :class:`Reformulation`.
+        n_knots: if given, the parameters are the knots of a Catmull-Rom spline expanded to T actions.
+
+    Example:
+        >>> import numpy as np
+        >>> f = PendulumTrajectory(horizon=10)
+        >>> f(np.zeros((1, 10)))                  # the optimum: upright, no torque
+        array([0.])
+        >>> bool(f(np.full((1, 10), 0.1))[0] > 0)
+        True
+    """
+
+    def __init__(
+        self,
+        horizon: int,
+        action_space: str = "torque",
+        kind: str = "cost",
+        w: float = 1.0,
+        termination: float | None = None,
+        alive_bonus: float = 0.0,
+        termination_penalty: float = 0.0,
+        n_knots: int | None = None,
+        action_cost_on: str = "torque",
+        params: PendulumParams | None = None,
+    ) -> None:
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f"`horizon` should be an integer >= 1. Received {horizon}")
+        if action_space not in PENDULUM_ACTION_SPACES:
+            raise ValueError(f"`action_space` should be one of {PENDULUM_ACTION_SPACES}. Received {action_space!r}")
+        self.horizon = int(horizon)
+        self.action_space = action_space
+        self.reform = Reformulation(kind, w, termination, alive_bonus, termination_penalty, action_cost_on)
+        self.params = params or PendulumParams()
+        self.n_knots = None if n_knots is None else int(n_knots)
+        self._spline = None if n_knots is None else catmull_rom_matrix(int(n_knots), self.horizon)
+        dim = self.horizon if n_knots is None else int(n_knots)
+        label = "trajectory cost" if kind == "cost" else "trajectory reward"
+        super().__init__(dim=dim, center=np.zeros(dim), sense=self.reform.sense,
+                         name=f"pendulum_trajectory_{action_space}_{kind}", label=label)
+
+    def actions(self, X: Any) -> Any:
+        """The (K, T) action sequences of a batch of parameter vectors (expands spline knots)."""
+        if self._spline is None:
+            return X
+        import torch
+
+        return X @ torch.as_tensor(self._spline, dtype=X.dtype).T
+
+    def torch_forward(self, X: Any) -> Any:
+        import torch
+
+        alpha0 = torch.zeros(X.shape[0], dtype=X.dtype)
+        return simulate(alpha0, self.horizon, self.reform, actions=self.actions(X),
+                        action_space=self.action_space, params=self.params)
+
+    def metadata(self) -> dict[str, Any]:
+        return {**super().metadata(), "horizon": self.horizon, "action_space": self.action_space,
+                "n_knots": self.n_knots, **self.reform.to_dict()}
+
+
+class PendulumPolicy(TorchObjective):
+    """The P-controller policy objective ``τ = θ·α`` (§3.2): mean episode value over initial angles.
+
+    The single parameter θ is the whole landscape (a 1D curve), which is what Fig. 4, 6 and 10 plot.
+    :meth:`global_optimum` finds the best θ on an interval.
+
+    Example:
+        >>> import numpy as np
+        >>> f = PendulumPolicy(horizon=200)
+        >>> values = f(np.array([[-0.5], [0.0]]))
+        >>> bool(values[0] < values[1])    # balancing beats letting it fall
+        True
+    """
+
+    def __init__(
+        self,
+        horizon: int = 200,
+        initial_angles: Any = DEFAULT_INITIAL_ANGLES,
+        kind: str = "cost",
+        w: float = 1.0,
+        termination: float | None = None,
+        alive_bonus: float = 0.0,
+        termination_penalty: float = 0.0,
+        params: PendulumParams | None = None,
+        center: float = 0.0,
+    ) -> None:
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f"`horizon` should be an integer >= 1. Received {horizon}")
+        angles = np.asarray(initial_angles, dtype=np.float64).ravel()
+        if angles.size < 1 or not np.all(np.isfinite(angles)):
+            raise ValueError(
+                f"`initial_angles` should be a non-empty list of finite angles. Received {initial_angles!r}")
+        self.horizon = int(horizon)
+        self.initial_angles = angles
+        self.reform = Reformulation(kind, w, termination, alive_bonus, termination_penalty, "torque")
+        self.params = params or PendulumParams()
+        label = "mean episode cost" if kind == "cost" else "mean episode reward"
+        super().__init__(dim=1, center=np.array([float(center)]), sense=self.reform.sense,
+                         name=f"pendulum_policy_{kind}", label=label)
+
+    def torch_forward(self, X: Any) -> Any:
+        import torch
+
+        k, e = X.shape[0], self.initial_angles.size
+        gain = X[:, 0].repeat_interleave(e)
+        alpha0 = torch.as_tensor(self.initial_angles, dtype=X.dtype).repeat(k)
+        values = simulate(alpha0, self.horizon, self.reform, gain=gain, params=self.params)
+        return values.reshape(k, e).mean(dim=1)
+
+    def global_optimum(self, low: float = -2.0, high: float = 2.0, n: int = 4001) -> tuple[float, float]:
+        """Best θ on ``[low, high]``: a dense batched scan, refined by a bounded scalar search."""
+        from scipy.optimize import minimize_scalar
+
+        if not low < high:
+            raise ValueError(f"`low` should be < `high`. Received {low}, {high}")
+        thetas = np.linspace(low, high, int(n))
+        vals = self(thetas[:, None])
+        signed = vals if self.sense == "min" else -vals
+        k = int(np.argmin(signed))
+        step = thetas[1] - thetas[0]
+        res = minimize_scalar(lambda th: float((1 if self.sense == "min" else -1) * self(np.array([[th]]))[0]),
+                              bounds=(thetas[k] - step, thetas[k] + step), method="bounded",
+                              options={"xatol": 1e-9})
+        best = float(res.x) if res.fun <= signed[k] else float(thetas[k])
+        return best, float(self(np.array([[best]]))[0])
+
+    def metadata(self) -> dict[str, Any]:
+        return {**super().metadata(), "horizon": self.horizon, "initial_angles": self.initial_angles.tolist(),
+                **self.reform.to_dict()}
