@@ -210,25 +210,38 @@ def kappa_curve_figure(horizons: Sequence[int], kappas: Mapping[str, Sequence[fl
 
 
 def curve_figure(x: np.ndarray, curves: Mapping[str, np.ndarray], *, xlabel: str, ylabel: str,
-                 title: str | None = None, mark_best: str | None = None, logy: bool = False) -> Figure:
-    """Several 1D objective curves in one axes; ``mark_best`` ("min"/"max") marks each curve's optimum."""
-    fig = Figure(figsize=(5.5, 4.0), dpi=100)
+                 title: str | None = None, mark_best: str | None = None, logy: bool | Sequence[str] = False,
+                 panels: bool = False) -> Figure:
+    """1D objective curves, in one axes or (``panels=True``) one axes each with its own y scale.
+
+    ``mark_best`` ("min"/"max") marks each curve's optimum; ``logy`` is True for log y axes, or the names
+    of the panels to draw with a log y axis.
+    """
+    n = len(curves) if panels else 1
+    fig = Figure(figsize=(5.5 if n == 1 else 3.2 * n, 4.0), dpi=100)
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
-    for name, y in curves.items():
+    axes = [fig.add_subplot(1, n, i + 1) for i in range(n)]
+    for i, (name, y) in enumerate(curves.items()):
+        ax = axes[i if panels else 0]
         y = np.asarray(y, dtype=float)
         (line,) = ax.plot(x, y, label=name)
         if mark_best and np.any(np.isfinite(y)):
             k = int(np.nanargmin(y) if mark_best == "min" else np.nanargmax(y))
-            ax.plot(x[k], y[k], marker="o", color=line.get_color())
-    if logy:
-        ax.set_yscale("log")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
+            ax.plot(x[k], y[k], marker="o", color=line.get_color(), linestyle="none")
+        if panels:
+            ax.set_title(name, fontsize=9)
+    names = list(curves)
+    for i, ax in enumerate(axes):
+        if logy is True or (panels and not isinstance(logy, bool) and names[i] in logy):
+            ax.set_yscale("log")
+        ax.set_xlabel(xlabel)
+        if i == 0:
+            ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if not panels:
+            ax.legend(fontsize=8)
     if title:
-        ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
 
