@@ -1,0 +1,190 @@
+"""The pendulum: env vs batched simulator, batched vs scalar reference, closed-form Hessians."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import landscape_gym  # noqa: F401  (registers the env)
+from landscape_gym.analysis import condition_number, hessian
+from landscape_gym.envs import PENDULUM_ID
+from landscape_gym.objectives.pendulum import PendulumPolicy, PendulumTrajectory
+from landscape_gym.splines import catmull_rom_matrix
+
+DT, L, G = 0.1, 0.2, 0.981
+
+
+def reference_trajectory(actions, space="torque", kind="cost", w=1.0, termination=None, bonus=0.0, penalty=0.0,
+                         alpha0=0.0, gain=None):
+    """Plain-Python scalar loop written from eqs 1-5 of the paper, independent of the library."""
+    a, om, total = alpha0, 0.0, 0.0
+    n = len(actions) if gain is None else actions
+    for t in range(n):
+        u = actions[t] if gain is None else gain * a
+        tau = (u - a - om) if space == "target_angle" else u
+        om = om + DT * (tau + 0.5 * L * G * math.sin(a))
+        a = a + DT * om
+        if kind == "cost":
+            total += a * a + w * tau * tau
+        else:
+            total += math.exp(-a * a) + w * math.exp(-tau * tau)
+        if termination is not None:
+            sign = 1.0 if kind == "reward" else -1.0
+            if abs(a) > termination:
+                total -= sign * penalty
+                break
+            total += sign * bonus
+    return total
+
+
+@pytest.mark.parametrize("space", ["torque", "target_angle"])
+@pytest.mark.parametrize("kind", ["cost", "reward"])
+@pytest.mark.parametrize("termination,bonus,penalty", [(None, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 3.0, 5.0)])
+def test_batched_trajectory_equals_scalar_loop(space, kind, termination, bonus, penalty):
+    rng = np.random.default_rng(0)
+    X = rng.normal(scale=1.5, size=(7, 30))
+    f = PendulumTrajectory(30, space, kind, termination=termination, alive_bonus=bonus, termination_penalty=penalty)
+    got = f(X)
+    want = [reference_trajectory(x, space, kind, 1.0, termination, bonus, penalty) for x in X]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_termination_actually_fires_in_reference_case():
+    x = np.full(30, 3.0)
+    assert reference_trajectory(x, termination=2.0) < reference_trajectory(x)
+
+
+@pytest.mark.parametrize("kind,termination", [("cost", None), ("reward", 2.0)])
+def test_batched_policy_equals_scalar_loop(kind, termination):
+    angles = [-0.7, 0.2, 1.0]
+    f = PendulumPolicy(50, initial_angles=angles, kind=kind, termination=termination)
+    thetas = np.array([-0.5, -0.1, 0.0, 0.3])
+    got = f(thetas[:, None])
+    want = [np.mean([reference_trajectory(50, kind=kind, termination=termination, alpha0=a, gain=th) for a in angles])
+            for th in thetas]
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+@pytest.mark.parametrize("space", ["torque", "target_angle"])
+def test_env_matches_batched_simulator_step_by_step(space):
+    rng = np.random.default_rng(1)
+    actions = rng.normal(size=25)
+    env = gym.make(PENDULUM_ID, action_mode=space, max_episode_steps=25)
+    env.reset(seed=0)
+    total = 0.0
+    for t, a in enumerate(actions):
+        obs, r, term, trunc, info = env.step(np.array([a]))
+        total += r
+        partial = PendulumTrajectory(t + 1, space)(actions[None, : t + 1])[0]
+        assert -total == pytest.approx(partial, rel=1e-12, abs=1e-12)
+    assert trunc and not term
+
+
+def test_spline_objective_equals_expanded_actions():
+    knots = np.random.default_rng(2).normal(size=(3, 6))
+    f_spline = PendulumTrajectory(40, "target_angle", n_knots=6)
+    f_full = PendulumTrajectory(40, "target_angle")
+    expanded = knots @ catmull_rom_matrix(6, 40).T
+    np.testing.assert_allclose(f_spline(knots), f_full(expanded), rtol=1e-12)
+    assert f_spline.dim == 6
+
+
+def linearized_jacobian(T, space):
+    """d alpha_t / d u_s of the dynamics linearized at the upright optimum (sin a ~ a), by recursion."""
+    c = 0.5 * L * G
+    # state x = [alpha, omega]; x_t = A x_{t-1} + b u_t ; tau = u (torque) or u - alpha - omega (PD)
+    if space == "torque":
+        A = np.array([[1 + DT * DT * c, DT], [DT * c, 1.0]])
+        b = np.array([DT * DT, DT])
+        K = np.zeros(2)
+    else:
+        A = np.array([[1 + DT * DT * (c - 1), DT * (1 - DT)], [DT * (c - 1), 1 - DT]])
+        b = np.array([DT * DT, DT])
+        K = np.array([-1.0, -1.0])  # tau = u + K . x_{t-1}
+    J = np.zeros((T, T))  # J[t, s] = d alpha_{t+1} / d u_s
+    Jtau = np.eye(T)  # d tau_t / d u_s
+    X = np.zeros((2, T))  # d x_t / d u (columns over s)
+    for t in range(T):
+        Jtau[t] = K @ X + np.eye(T)[t]
+        X = A @ X + np.outer(b, np.eye(T)[t])
+        J[t] = X[0]
+    return J, Jtau
+
+
+@pytest.mark.parametrize("space", ["torque", "target_angle"])
+def test_hessian_matches_closed_form_linearization(space):
+    T, w = 15, 1.0
+    J, Jtau = linearized_jacobian(T, space)
+    closed = 2 * (J.T @ J + w * Jtau.T @ Jtau)
+    H = hessian(PendulumTrajectory(T, space, "cost", w=w))
+    np.testing.assert_allclose(H, closed, rtol=1e-9, atol=1e-12)
+
+
+def test_hessian_matches_finite_differences_away_from_optimum():
+    f = PendulumTrajectory(8, "torque", "reward")
+    x = np.random.default_rng(3).normal(scale=0.5, size=8)
+    H = hessian(f, x)
+    eps = 1e-4
+    E = np.eye(8) * eps
+    fd = np.zeros((8, 8))
+    for i in range(8):
+        for j in range(8):
+            pts = np.stack([x + E[i] + E[j], x + E[i] - E[j], x - E[i] + E[j], x - E[i] - E[j]])
+            v = f(pts)
+            fd[i, j] = (v[0] - v[1] - v[2] + v[3]) / (4 * eps * eps)
+    np.testing.assert_allclose(H, fd, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("space", ["torque", "target_angle"])
+def test_reward_hessian_is_minus_cost_hessian_at_optimum(space):
+    Hc = hessian(PendulumTrajectory(40, space, "cost"))
+    Hr = hessian(PendulumTrajectory(40, space, "reward"))
+    np.testing.assert_allclose(-Hr, Hc, rtol=1e-9, atol=1e-10)
+    assert condition_number(Hr) == pytest.approx(condition_number(Hc))
+
+
+def test_target_angles_precondition_long_horizons():
+    """Sections 4-5: torque kappa explodes with T, target-angle kappa stays small."""
+    k_torque = [condition_number(hessian(PendulumTrajectory(T, "torque"))) for T in (10, 100)]
+    k_target = [condition_number(hessian(PendulumTrajectory(T, "target_angle"))) for T in (10, 100)]
+    assert k_torque[1] > 100 * k_torque[0]
+    assert k_target[1] < 10 * k_target[0]
+    assert k_target[1] < k_torque[1] / 100
+
+
+def test_policy_global_optimum_stabilizes_the_pendulum():
+    theta, value = PendulumPolicy(200).global_optimum()
+    # a P-controller only holds the pendulum up when theta < -l*g/2 (linearized gravity)
+    assert theta < -0.5 * L * G
+    assert value < PendulumPolicy(200)(np.array([[0.0]]))[0]
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"horizon": 0}, "`horizon`"),
+    ({"horizon": 5, "action_space": "force"}, "`action_space` should be one of"),
+    ({"horizon": 5, "kind": "utility"}, "`kind` should be one of"),
+    ({"horizon": 5, "termination": -1.0}, "`termination`"),
+    ({"horizon": 5, "n_knots": 1}, "`n_knots`"),
+    ({"horizon": 5, "n_knots": 6}, "`n_knots`"),
+])
+def test_trajectory_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        PendulumTrajectory(**kwargs)
+
+
+@pytest.mark.parametrize("X,match", [
+    (np.zeros(5), r"shape \(K, 5\)"),
+    (np.zeros((2, 4)), r"shape \(K, 5\)"),
+    (np.array([[0, 0, np.nan, 0, 0]]), "finite"),
+])
+def test_objective_bad_points(X, match):
+    with pytest.raises(ValueError, match=match):
+        PendulumTrajectory(5)(X)
+
+
+def test_env_bad_arguments():
+    with pytest.raises(ValueError, match="`action_mode` should be one of"):
+        gym.make(PENDULUM_ID, action_mode="velocity")
