@@ -198,8 +198,11 @@ def kappa_curve_figure(horizons: Sequence[int], kappas: Mapping[str, Sequence[fl
     fig = Figure(figsize=(5.5, 4.0), dpi=100)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    for name, ks in kappas.items():
-        ax.semilogy(list(horizons), list(ks), marker="o", label=name)
+    # Series can coincide (a reward's kappa equals its cost's at the optimum, §6): later series are drawn
+    # dashed with hollow markers so that the ones underneath stay visible.
+    for i, (name, ks) in enumerate(kappas.items()):
+        ax.semilogy(list(horizons), list(ks), marker="os^D"[i % 4], markersize=9 - 2 * (i % 3),
+                    linestyle="-" if i < 2 else "--", fillstyle="full" if i < 2 else "none", label=name)
     ax.set_xlabel("horizon T (steps)")
     ax.set_ylabel("κ (log scale)")
     ax.set_title(title, fontsize=10)
