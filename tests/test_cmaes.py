@@ -1,0 +1,152 @@
+"""run_cmaes: finds the pendulum's known optimum, respects budgets, isolates randomness and threads."""
+
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_info
+
+import landscape_gym  # noqa: F401
+from landscape_gym.cmaes import GenerationState, run_cmaes
+from landscape_gym.objectives.base import Objective
+from landscape_gym.objectives.pendulum import PendulumTrajectory
+from landscape_gym.objectives.trajectory import TrajectoryObjective
+
+
+class Ellipsoid(Objective):
+    """Σ 10^(i/(d-1)·2) x_i² (condition 100), minimum 0 at the origin; optionally as a reward."""
+
+    def __init__(self, dim=6, sense="min"):
+        super().__init__(dim=dim, center=np.zeros(dim), sense=sense, name="ellipsoid")
+        self.scales = 10.0 ** (2 * np.arange(dim) / (dim - 1))
+        self.simulated_steps = 0
+
+    def _evaluate(self, X):
+        self.simulated_steps += 3 * X.shape[0]
+        value = (self.scales * X**2).sum(axis=1)
+        return value if self.sense == "min" else -value
+
+
+@pytest.mark.parametrize(("kind", "action_space"), [("cost", "torque"), ("reward", "torque"), ("cost", "target_angle")])
+def test_reaches_known_pendulum_optimum(kind, action_space):
+    f = PendulumTrajectory(horizon=5, kind=kind, action_space=action_space)
+    res = run_cmaes(f, sigma0=0.3, popsize=20, x0=np.full(5, 0.4), max_generations=120, progress=False)
+    assert np.linalg.norm(res.xbest - f.center) < 1e-3  # the true optimum is all zeros (§3.1, §5)
+    optimum = f(f.center[None])[0]
+    assert res.fbest == pytest.approx(optimum, abs=1e-6)
+
+
+def test_maximization_is_reported_in_the_objectives_sense():
+    f = Ellipsoid(sense="max")
+    res = run_cmaes(f, sigma0=0.5, popsize=10, x0=np.ones(6), max_generations=120, progress=False)
+    assert res.fbest <= 0 and res.fbest > -1e-6
+    assert np.all(np.diff(res.history["best"]) >= 0)  # best so far of a maximization never decreases
+    assert res.fbest == res.history["best"][-1]
+
+
+def test_generation_and_evaluation_budgets():
+    res = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=10, x0=np.ones(6), max_generations=7, progress=False)
+    assert res.generations == 7 and res.evaluations == 70 and res.stop == {"max_generations": 7}
+    assert res.history["generation"].tolist() == list(range(1, 8))
+    assert res.history["evaluations"].tolist() == [10 * g for g in range(1, 8)]
+    res = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=10, x0=np.ones(6), max_evaluations=55, progress=False)
+    assert res.evaluations == 50 and res.stop == {"max_evaluations": 55}  # a 6th generation would exceed 55
+
+
+def test_simulated_step_budget_with_a_trajectory_objective():
+    f = TrajectoryObjective(lambda: gym.make("landscape_gym/InvertedPendulum-v0", max_episode_steps=100),
+                            horizon_steps=5)
+    res = run_cmaes(f, sigma0=0.1, popsize=8, max_simulated_steps=230, progress=False)
+    # 40 steps per generation (8 × 5, no termination); a 6th generation could reach 240 > 230.
+    assert res.simulated_steps == 200 and f.simulated_steps == 200 and res.generations == 5
+    assert res.history["simulated_steps"].tolist() == [40, 80, 120, 160, 200]
+
+
+def test_simulated_step_budget_without_a_horizon_stops_after_reaching_it():
+    res = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=4, x0=np.ones(6), max_simulated_steps=50, progress=False)
+    assert res.simulated_steps == 60 and res.generations == 5  # 12 steps per generation: 48 < 50 <= 60
+
+
+def test_hooks_see_the_state_and_can_stop():
+    seen = []
+
+    def hook(state: GenerationState):
+        seen.append(state)
+        return False if state.generation == 3 else None
+
+    res = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=6, x0=np.ones(6), max_generations=50, hooks=[hook],
+                    progress=False)
+    assert res.generations == 3 and res.stop == {"hook": 3}
+    assert [s.generation for s in seen] == [1, 2, 3]
+    s = seen[-1]
+    assert s.mean.shape == (6,) and s.best_x.shape == (6,) and s.population_values.shape == (6,)
+    assert s.evaluations == 18 and s.simulated_steps == 54 and s.sigma > 0
+    assert s.best_value == min(v for st in seen for v in st.population_values)
+    assert s.es.countiter == 3
+
+
+@pytest.mark.parametrize("variant", ["full", "sep", "vkd"])
+def test_variants_and_principal_axes(variant):
+    axes = []
+    res = run_cmaes(Ellipsoid(dim=8), sigma0=0.5, popsize=12, x0=np.ones(8), max_generations=150, variant=variant,
+                    hooks=[lambda s: axes.append(s.principal_axes(3))], progress=False)
+    assert res.fbest < 1e-4
+    a = axes[-1]
+    assert a.shape == (8, 3)
+    np.testing.assert_allclose(a.T @ a, np.eye(3), atol=1e-8)
+    if variant == "sep":  # a diagonal covariance has coordinate axes as eigenvectors
+        np.testing.assert_allclose(np.sort(np.abs(a), axis=0)[-1], 1.0, atol=1e-12)
+    # The low-curvature coordinates (small scales: first ones) have the largest search variance.
+    assert np.argmax(np.abs(a[:, 0])) <= 3
+
+
+def test_principal_axes_large_dimension_matches_dense():
+    states = []
+    run_cmaes(Ellipsoid(dim=450), sigma0=0.5, popsize=10, x0=np.ones(450), max_generations=3,
+              hooks=[states.append], progress=False)
+    s = states[-1]
+    a = s.principal_axes(2)  # eigsh path (d > 400)
+    w, v = np.linalg.eigh(s.es.sm.C)
+    dense = v[:, np.argsort(w)[::-1][:2]]
+    np.testing.assert_allclose(np.abs(a.T @ dense), np.eye(2), atol=1e-6)
+
+
+def test_global_rng_untouched_and_runs_reproducible():
+    np.random.seed(123)  # noqa: NPY002
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    a = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=8, seed=4, x0=np.ones(6), max_generations=10, progress=False)
+    after = np.random.get_state()[1]  # noqa: NPY002
+    assert np.array_equal(before, after)
+    np.random.seed(999)  # noqa: NPY002  (a different global state does not change the run)
+    b = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=8, seed=4, x0=np.ones(6), max_generations=10, progress=False)
+    c = run_cmaes(Ellipsoid(), sigma0=0.5, popsize=8, seed=5, x0=np.ones(6), max_generations=10, progress=False)
+    np.testing.assert_array_equal(a.xbest, b.xbest)
+    assert not np.array_equal(a.xbest, c.xbest)
+
+
+def test_blas_pinned_during_the_run_and_restored(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    blas_before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    during = []
+    run_cmaes(Ellipsoid(), sigma0=0.5, popsize=6, x0=np.ones(6), max_generations=2, progress=False,
+              hooks=[lambda s: during.extend(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")])
+    assert during and set(during) == {1}
+    assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == blas_before
+    assert os.listdir(tmp_path) == []  # pycma writes no log files
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"sigma0": 0.0, "max_generations": 1}, "`sigma0` should be a number > 0"),
+    ({"sigma0": 0.5}, "Give at least one budget"),
+    ({"sigma0": 0.5, "max_generations": 0}, "`max_generations` should be an integer >= 1"),
+    ({"sigma0": 0.5, "max_generations": 1, "variant": "lm-ma"}, "`variant` should be one of"),
+    ({"sigma0": 0.5, "max_generations": 1, "popsize": 1}, "`popsize` should be an integer >= 2"),
+    ({"sigma0": 0.5, "max_evaluations": 5, "popsize": 10}, "smaller than one generation"),
+    ({"sigma0": 0.5, "max_generations": 1, "x0": np.ones(3)}, r"`x0` should be a finite vector of shape \(6,\)"),
+    ({"sigma0": 0.5, "max_generations": 1, "seed": -1}, "`seed` should be an integer >= 0"),
+    ({"sigma0": 0.5, "max_generations": 1, "options": {"popsize": 3}}, "`options` may not set 'popsize'"),
+])
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        run_cmaes(Ellipsoid(), progress=False, **kwargs)
