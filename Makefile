@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e ".[dev,joblib]"
+	$(PY) -m pip install -q -e ".[dev,joblib,ray]"
 	touch $(STAMP)
 
 study: $(STAMP)  ## the paper's pendulum study: figures + summary.json in outputs/pendulum_study

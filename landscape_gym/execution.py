@@ -7,7 +7,17 @@ Holds:
   because the threads of parallel workers fight over the cores; every worker therefore runs
   single-threaded and parallelism comes from processes (or ``mujoco.rollout`` threads).
 - :func:`run_chunks`: evaluate ``objective`` on a list of point chunks and hand each finished chunk to a
-  callback (the chunk store), with ``backend`` ``"inprocess"`` or ``"processes"``.
+  callback (the chunk store), with ``backend``
+
+  * ``"inprocess"``: one chunk after the other in this process;
+  * ``"processes"``: a local pool of ``workers`` processes (default: all cores), the objective sent to each
+    worker once;
+  * ``"ray"``: tasks on a Ray cluster (``pip install landscape-gym[ray]``). It connects to the cluster
+    that ``ray.init`` already joined, or to ``RAY_ADDRESS``, or starts a local one with ``workers`` CPUs.
+    The objective goes into Ray's object store once; each task is pinned to one thread.
+
+  Chunks are reported in completion order, so the chunk store keeps every finished chunk even when a
+  run is killed half-way.
 
 The landscape grid in :mod:`landscape_gym.landscape` calls :func:`run_chunks`; nothing here knows about
 grids or planes.
@@ -24,7 +34,7 @@ import numpy as np
 
 __all__ = ["BACKENDS", "pin_threads", "run_chunks"]
 
-BACKENDS: tuple[str, ...] = ("inprocess", "processes")
+BACKENDS: tuple[str, ...] = ("inprocess", "processes", "ray")
 
 _THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -87,9 +97,12 @@ def run_chunks(
         for index, points in chunks:
             on_done(index, np.asarray(objective(points), dtype=np.float64))
         return
-    n = workers or os.cpu_count() or 1
-    if n < 1:
+    if workers is not None and int(workers) < 1:
         raise ValueError(f"`workers` should be >= 1. Received {workers}")
+    n = int(workers or os.cpu_count() or 1)
+    if backend == "ray":
+        _run_ray(objective, chunks, on_done, n)
+        return
     pending_iter: Iterator[tuple[int, np.ndarray]] = iter(chunks)
     with ProcessPoolExecutor(max_workers=n, initializer=_worker_set, initargs=(objective,)) as pool:
         in_flight = set()
@@ -105,3 +118,37 @@ def run_chunks(
                 nxt = next(pending_iter, None)
                 if nxt is not None:
                     in_flight.add(pool.submit(_worker_eval, *nxt))
+
+
+def _ray_eval(objective: Any, index: int, points: np.ndarray) -> tuple[int, np.ndarray]:
+    pin_threads(1)
+    return index, np.asarray(objective(points), dtype=np.float64)
+
+
+def _run_ray(objective: Any, chunks: Sequence[tuple[int, np.ndarray]], on_done: Callable[[int, np.ndarray], None],
+             workers: int) -> None:
+    try:
+        import ray
+    except ImportError as err:  # pragma: no cover - depends on the optional extra
+        raise ImportError("backend='ray' needs Ray: pip install 'landscape-gym[ray]'") from err
+    if not ray.is_initialized():
+        if os.environ.get("RAY_ADDRESS"):
+            ray.init(address=os.environ["RAY_ADDRESS"], ignore_reinit_error=True, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(_ray_eval)
+    obj_ref = ray.put(objective)
+    pending = iter(chunks)
+    in_flight = []
+    for _ in range(2 * workers):
+        nxt = next(pending, None)
+        if nxt is None:
+            break
+        in_flight.append(remote.remote(obj_ref, *nxt))
+    while in_flight:
+        done, in_flight = ray.wait(in_flight, num_returns=1)
+        index, values = ray.get(done[0])
+        on_done(index, values)
+        nxt = next(pending, None)
+        if nxt is not None:
+            in_flight.append(remote.remote(obj_ref, *nxt))
