@@ -4,10 +4,11 @@ Holds:
 
 - :class:`EnvPool`: a growing pool of env copies made by one factory. :meth:`EnvPool.rollout` resets the
   first K copies (each with the same ``seed``, so under the determinism wrapper all start from the same
-  state), then asks a batched controller ``act(obs (K, obs_dim), t) -> actions (K, act_dim)`` for the
-  actions of every live copy at each control step. A copy stops at its first ``terminated`` or
-  ``truncated``, or after ``max_steps``; the rest go on. It returns the returns, lengths and the
-  number of control steps simulated.
+  state; or copy ``i`` with ``seed[i]`` when a sequence of K seeds is given, as the policy objectives do
+  for their N seeded episodes per point), then asks a batched controller
+  ``act(obs (K, obs_dim), t) -> actions (K, act_dim)`` for the actions of every live copy at each control
+  step. A copy stops at its first ``terminated`` or ``truncated``, or after ``max_steps``; the rest go on.
+  It returns the returns, lengths and the number of control steps simulated.
 - :class:`RolloutResult`: those three arrays and the total step count.
 
 Both the open-loop trajectory objective (``act`` ignores ``obs`` and reads row ``t`` of the action
@@ -17,7 +18,7 @@ it. The step loop is the only Python loop: over time, never over points.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -83,11 +84,12 @@ class EnvPool:
         k: int,
         act: Callable[[np.ndarray, int], np.ndarray],
         max_steps: int,
-        seed: int | None = 0,
+        seed: int | Sequence[int] | None = 0,
         clip_actions: bool = False,
     ) -> RolloutResult:
         """Run K episodes side by side; see the module docstring.
 
+        ``seed`` is the reset seed of every copy, or a sequence of K seeds, one per copy.
         ``act`` gets the observations of all K copies (rows of finished copies hold their last
         observation and their actions are ignored) and the step index ``t``.
         """
@@ -95,9 +97,15 @@ class EnvPool:
             raise ValueError(f"`k` should be >= 1. Received {k}")
         if int(max_steps) < 1:
             raise ValueError(f"`max_steps` should be >= 1. Received {max_steps}")
+        if seed is None or isinstance(seed, int | np.integer):
+            seeds = [seed] * int(k)
+        else:
+            seeds = [int(s) for s in seed]
+            if len(seeds) != int(k):
+                raise ValueError(f"`seed` should be an int, None or a sequence of k={k} seeds. Received {len(seeds)}")
         self._grow(k)
         envs = self.envs[:k]
-        first = [env.reset(seed=seed)[0] for env in envs]
+        first = [env.reset(seed=s)[0] for env, s in zip(envs, seeds, strict=True)]
         obs = np.stack([np.asarray(o, dtype=np.float64).ravel() for o in first])
         returns = np.zeros(k)
         lengths = np.zeros(k, dtype=np.int64)
