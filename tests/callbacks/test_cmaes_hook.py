@@ -1,0 +1,142 @@
+"""CMAESLandscapeHook: slices around the CMA-ES mean, the same TensorBoard layout, the run left unchanged."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pytest
+from landscape_gym.callbacks import SCALAR_TAGS, CMAESLandscapeHook, LandscapeTensorBoardWriter
+from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALARS, TENSORS, EventAccumulator
+
+from landscape_gym.landscape import load_landscape
+from landscape_gym.objectives.base import Objective
+from landscape_gym.objectives.test_functions import IllConditionedQuadratic
+
+
+class CountingSphere(Objective):
+    """A cost with a step counter, like the trajectory objectives' ``simulated_steps``."""
+
+    def __init__(self, dim: int = 4) -> None:
+        super().__init__(dim=dim, center=np.zeros(dim), sense="min", name="sphere")
+        self.simulated_steps = 0
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        self.simulated_steps += 10 * X.shape[0]
+        return (X**2).sum(axis=1)
+
+
+@dataclass
+class StandInState:
+    """The fields of landscape_gym.cmaes.GenerationState that the hook reads."""
+
+    generation: int
+    mean: np.ndarray
+    sigma: float
+    best_x: np.ndarray
+    best_value: float
+    population_values: np.ndarray
+    evaluations: int
+    simulated_steps: int
+    objective: Objective
+    es: Any = None
+    axes: np.ndarray | None = None
+
+    def principal_axes(self, n: int = 2) -> np.ndarray:
+        return self.axes[:, :n]
+
+
+def _state(generation: int, objective: Objective, mean: np.ndarray, **kw: Any) -> StandInState:
+    return StandInState(generation=generation, mean=mean, sigma=0.5, best_x=mean, best_value=0.0,
+                        population_values=np.zeros(4), evaluations=8 * generation, simulated_steps=0,
+                        objective=objective, **kw)
+
+
+def _events(path) -> EventAccumulator:
+    acc = EventAccumulator(str(path), size_guidance={SCALARS: 0, IMAGES: 0, TENSORS: 0})
+    acc.Reload()
+    return acc
+
+
+def test_hook_schedule_tags_and_files(tmp_path):
+    f = CountingSphere()
+    hook = CMAESLandscapeHook(tmp_path, every_generations=3, resolution=5, extent=2.0)
+    np.random.seed(7)  # noqa: NPY002  (pycma draws from the legacy global stream: it must survive the hook)
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    for g in range(1, 8):
+        assert hook(_state(g, f, np.full(4, 0.1 * g))) is None
+    np.testing.assert_array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+    assert f.simulated_steps == 0  # the driver's step budget does not see the hook's evaluations
+    hook.close()
+    assert hook.logged == [1, 3, 6]
+    acc = _events(tmp_path)
+    for name in SCALAR_TAGS:
+        assert [e.step for e in acc.Scalars(f"landscape/{name}")] == [1, 3, 6]
+    assert [im.step for im in acc.Images("landscape/slice")] == [1, 3, 6]
+    assert [d.size for d in acc.Tensors("landscape/mesh_VERTEX")[0].tensor_proto.tensor_shape.dim] == [1, 25, 3]
+    assert acc.Scalars("landscape/sigma")[0].value == 0.5
+    ls = load_landscape(hook.landscapes[-1])
+    np.testing.assert_array_equal(ls.plane.center, np.full(4, 0.1 * 6))
+    first = load_landscape(hook.landscapes[0])
+    np.testing.assert_array_equal(first.plane.u, ls.plane.u)  # the random plane is drawn once
+    assert ls.metadata["generation"] == 6
+
+
+def test_slice_around_the_optimum_is_best_at_center(tmp_path):
+    f = IllConditionedQuadratic(dim=6, k=2, eps=0.0)
+    hook = CMAESLandscapeHook(tmp_path, resolution=7, extent=1.0, extent_unit="sigma", step="evaluations")
+    hook(_state(1, f, f.center.copy()))
+    hook.close()
+    ls = load_landscape(hook.landscapes[0])
+    assert ls.best_index == ls.center_index and ls.center_value == 0.0
+    assert ls.alpha[-1] == pytest.approx(0.5)  # extent x sigma
+    assert [e.step for e in _events(tmp_path).Scalars("landscape/best_value")] == [8]
+
+
+def test_covariance_plane(tmp_path):
+    f = CountingSphere(dim=3)
+    axes = np.array([[0.0, 2.0], [0.0, 0.0], [3.0, 0.0]])
+    hook = CMAESLandscapeHook(tmp_path, plane="covariance", resolution=3)
+    hook(_state(1, f, np.ones(3), axes=axes))
+    hook.close()
+    ls = load_landscape(hook.landscapes[0])
+    np.testing.assert_allclose(ls.plane.u, [0, 0, 1])
+    np.testing.assert_allclose(ls.plane.v, [1, 0, 0])
+    assert ls.plane.kind == "covariance"
+
+
+def test_with_the_cmaes_driver(tmp_path):
+    cmaes = pytest.importorskip("landscape_gym.cmaes")
+    f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
+    x0 = np.ones(4)
+    plain = cmaes.run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False)
+    writer = LandscapeTensorBoardWriter(tmp_path)
+    hooks = [CMAESLandscapeHook(writer=writer, every_generations=4, resolution=5),
+             CMAESLandscapeHook(writer=writer, every_generations=6, resolution=5, plane="covariance",
+                                save_dir=tmp_path / "cov")]
+    logged = cmaes.run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False,
+                             hooks=hooks)
+    writer.close()
+    np.testing.assert_array_equal(plain.xbest, logged.xbest)  # the hooks do not change the run
+    assert hooks[0].logged == [1, 4, 8, 12] and hooks[1].logged == [1, 6, 12]
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    (dict(every_generations=0), "every_generations"),
+    (dict(resolution=2), "resolution"),
+    (dict(extent=-1.0), "extent"),
+    (dict(plane="hessian"), "plane"),
+    (dict(normalization="filter"), "normalization"),
+    (dict(extent_unit="cm"), "extent_unit"),
+    (dict(step="wall"), "step"),
+    (dict(max_eval_seconds=0), "max_eval_seconds"),
+])
+def test_bad_arguments(tmp_path, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        CMAESLandscapeHook(tmp_path, **kwargs)
+
+
+def test_needs_a_destination():
+    with pytest.raises(ValueError, match="log_dir"):
+        CMAESLandscapeHook()

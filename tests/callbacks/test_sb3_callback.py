@@ -1,0 +1,241 @@
+"""LandscapeCallback: what it writes to TensorBoard and disk, that it never changes training, and bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from landscape_gym.callbacks import SCALAR_TAGS, LandscapeCallback
+from stable_baselines3 import A2C, DQN, PPO, SAC, TD3
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
+from tensorboard.backend.event_processing.event_accumulator import (
+    IMAGES,
+    SCALARS,
+    TENSORS,
+    EventAccumulator,
+)
+
+import landscape_gym  # noqa: F401  (registers the pendulum)
+from landscape_gym.landscape import load_landscape
+
+PENDULUM = "landscape_gym/InvertedPendulum-v0"
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    # torch's default thread count made PPO training 8x slower on the project's 2-core machines.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def _events(run_dir: Path) -> EventAccumulator:
+    acc = EventAccumulator(str(run_dir), size_guidance={SCALARS: 0, IMAGES: 0, TENSORS: 0})
+    acc.Reload()
+    return acc
+
+
+def _ppo(env="Pendulum-v1", **kw):
+    return PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=2, seed=0, device="cpu",
+               policy_kwargs=dict(net_arch=[8]), **kw)
+
+
+def _sac(env="Pendulum-v1", **kw):
+    return SAC("MlpPolicy", env, learning_starts=50, batch_size=32, buffer_size=1000, seed=0, device="cpu",
+               policy_kwargs=dict(net_arch=[8]), **kw)
+
+
+def test_tensorboard_layout_and_snapshots(tmp_path):
+    model = _ppo(tensorboard_log=str(tmp_path))
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=64, resolution=5, max_steps=20, max_overhead=None)
+    model.learn(192, callback=cb)
+    run = tmp_path / "PPO_1"
+    acc = _events(run)
+    tags = acc.Tags()
+    assert "landscape/slice" in tags["images"]
+    for name in SCALAR_TAGS:
+        assert f"landscape/{name}" in tags["scalars"], name
+    assert [e.step for e in acc.Scalars("landscape/center_value")] == [64, 128, 192]
+    assert "train/value_loss" in tags["scalars"]  # SB3's own scalars share the run folder
+    images = acc.Images("landscape/slice")
+    assert [im.step for im in images] == [64, 128, 192]
+    assert (images[0].width, images[0].height) == (800, 352)  # 10 x 4.4 inches at 80 dpi
+    for suffix, shape in (("VERTEX", [1, 25, 3]), ("FACE", [1, 32, 3]), ("COLOR", [1, 25, 3])):
+        events = acc.Tensors(f"landscape/mesh_{suffix}")
+        assert [e.step for e in events] == [64, 128, 192]
+        assert [d.size for d in events[0].tensor_proto.tensor_shape.dim] == shape
+    from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
+
+    content = acc.PluginTagToContent("hparams")
+    start = HParamsPluginData.FromString(content["_hparams_/session_start_info"]).session_start_info
+    assert start.hparams["algorithm"].string_value == "PPO"
+    assert start.hparams["n_steps"].number_value == 64
+    assert start.hparams["landscape/resolution"].string_value == "5x5"
+    experiment = HParamsPluginData.FromString(content["_hparams_/experiment"]).experiment
+    assert "landscape/kappa_2d" in {m.name.tag for m in experiment.metric_infos}
+    # files: one folder per snapshot, the landscape next to the model and the parameter vector
+    assert [p.name for p in cb.snapshots] == ["step-000000064", "step-000000128", "step-000000192"]
+    for folder in cb.snapshots:
+        assert {"model.zip", "actor_parameters.npy", "landscape.npz", "landscape.json"} <= {
+            p.name for p in folder.iterdir()}
+    last = load_landscape(cb.snapshots[-1] / "landscape")
+    np.testing.assert_array_equal(np.load(cb.snapshots[-1] / "actor_parameters.npy"), last.plane.center)
+    first = load_landscape(cb.snapshots[0] / "landscape")
+    np.testing.assert_array_equal(first.plane.u, last.plane.u)  # directions drawn once per run
+    assert last.values.shape == (5, 5) and np.isfinite(last.values).all()
+    history = np.load(cb.save_dir / "landscapes.npz")
+    assert history["timesteps"].tolist() == [64, 128, 192]
+    reloaded = PPO.load(cb.snapshots[0] / "model.zip", device="cpu")
+    vec = np.concatenate([p.detach().numpy().ravel() for p in
+                          [*reloaded.policy.mlp_extractor.policy_net.parameters(),
+                           *reloaded.policy.action_net.parameters()]])
+    np.testing.assert_array_equal(vec, first.plane.center)
+
+
+def test_log_dir_without_sb3_tensorboard(tmp_path):
+    model = _ppo(PENDULUM)
+    cb = LandscapeCallback(lambda: gym.make(PENDULUM, initial_angle=0.3), every_timesteps=64, resolution=3,
+                           log_dir=tmp_path / "tb", save_model=False, at_start=True, max_overhead=None)
+    model.learn(64, callback=cb)
+    acc = _events(tmp_path / "tb")
+    assert [e.step for e in acc.Scalars("landscape/best_value")] == [0, 64]
+    assert not (cb.snapshots[0] / "model.zip").exists()
+
+
+def test_no_tensorboard_folder_is_refused_before_training():
+    model = _ppo()
+    with pytest.raises(ValueError, match="tensorboard_log"):
+        model.learn(64, callback=LandscapeCallback("Pendulum-v1", every_timesteps=64, resolution=3))
+    assert model.num_timesteps == 0
+
+
+def _train(make_model, callback, steps):
+    model = make_model()
+    model.learn(steps, callback=callback)
+    return model
+
+
+@pytest.mark.parametrize("make_model", [_ppo, _sac], ids=["PPO", "SAC"])
+def test_training_is_bit_identical_with_and_without_the_callback(make_model, tmp_path):
+    steps = 192 if make_model is _ppo else 150
+    torch.manual_seed(123)
+    np.random.seed(123)  # noqa: NPY002  (the legacy global stream is the one SB3 seeds and must survive)
+    plain = _train(make_model, None, steps)
+    rng_plain = (torch.get_rng_state(), np.random.get_state()[1].copy())  # noqa: NPY002
+    torch.manual_seed(123)
+    np.random.seed(123)  # noqa: NPY002
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=50, resolution=3, max_steps=30, n_episodes=2,
+                           log_dir=tmp_path, max_overhead=None)
+    logged = _train(make_model, cb, steps)
+    rng_logged = (torch.get_rng_state(), np.random.get_state()[1].copy())  # noqa: NPY002
+    assert len(cb.snapshots) >= 2
+    a, b = plain.policy.state_dict(), logged.policy.state_dict()
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+    opt_a = plain.policy.optimizer.state_dict() if make_model is _ppo else plain.actor.optimizer.state_dict()
+    opt_b = logged.policy.optimizer.state_dict() if make_model is _ppo else logged.actor.optimizer.state_dict()
+    for (ka, sa), (kb, sb) in zip(opt_a["state"].items(), opt_b["state"].items(), strict=True):
+        assert ka == kb
+        for name in sa:
+            assert torch.equal(torch.as_tensor(sa[name]), torch.as_tensor(sb[name]))
+    assert torch.equal(rng_plain[0], rng_logged[0])
+    np.testing.assert_array_equal(rng_plain[1], rng_logged[1])
+
+
+@pytest.mark.parametrize("algo", [A2C, TD3], ids=["A2C", "TD3"])
+def test_other_algorithms_with_an_actor(algo, tmp_path):
+    kw = dict(learning_starts=32) if algo is TD3 else dict(n_steps=16)
+    model = algo("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", policy_kwargs=dict(net_arch=[8]), **kw)
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=48, resolution=3, max_steps=10, log_dir=tmp_path)
+    model.learn(48, callback=cb)
+    assert len(cb.snapshots) == 1
+
+
+def test_vectorized_training_env_with_vec_normalize(tmp_path):
+    venv = VecNormalize(make_vec_env("Pendulum-v1", n_envs=2, seed=0))
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu",
+                policy_kwargs=dict(net_arch=[8]))
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=50, resolution=3, max_steps=20, log_dir=tmp_path,
+                           max_overhead=None)
+    model.learn(128, callback=cb)
+    # 2 envs step 2 timesteps at a time: the crossings of 50 and 100 each give one slice
+    assert [p.name for p in cb.snapshots] == ["step-000000050", "step-000000100"]
+    assert (cb.snapshots[-1] / "vecnormalize.pkl").exists()
+    mean, var, _, clip = cb.objective._obs_stats
+    assert clip == venv.clip_obs
+    assert not np.array_equal(mean, venv.obs_rms.mean)  # frozen at the snapshot, training went on
+    assert load_landscape(cb.snapshots[-1] / "landscape").objective["obs_normalization"] is True
+
+
+def test_time_budget_leaves_unstarted_points_nan(tmp_path):
+    model = _ppo()
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=64, resolution=5, log_dir=tmp_path,
+                           max_eval_seconds=1e-6, save_model=False)
+    model.learn(64, callback=cb)
+    ls = load_landscape(cb.snapshots[0] / "landscape")
+    # past the deadline from the start: only the row holding the center is evaluated
+    assert np.isfinite(ls.values[2]).all() and np.isnan(np.delete(ls.values, 2, axis=0)).all()
+    assert cb.history["evaluated_fraction"] == [0.2]
+
+
+def test_hopper(tmp_path):
+    model = PPO("MlpPolicy", "Hopper-v5", n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu",
+                policy_kwargs=dict(net_arch=[16]), tensorboard_log=str(tmp_path))
+    cb = LandscapeCallback("Hopper-v5", every_timesteps=64, resolution=3, max_steps=50, save_model=False)
+    model.learn(64, callback=cb)
+    ls = load_landscape(cb.snapshots[0] / "landscape")
+    assert ls.objective["env_id"] == "Hopper-v5" and ls.objective["dim"] == 16 * 11 + 16 + 3 * 16 + 3
+    assert np.isfinite(ls.values).all()
+
+
+class _Unseeded(gym.Env):
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
+    action_space = gym.spaces.Box(-2.0, 2.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        self._x = np.random.default_rng().standard_normal(3).astype(np.float32)
+        return self._x, {}
+
+    def step(self, action):
+        return self._x, float(self._x[0]), False, False, {}
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    (dict(every_timesteps=0), "every_timesteps"),
+    (dict(every_timesteps=-5), "every_timesteps"),
+    (dict(resolution=2), "resolution"),
+    (dict(resolution=(11, 1)), "resolution"),
+    (dict(extent=0.0), "extent"),
+    (dict(n_episodes=0), "n_episodes"),
+    (dict(normalization="filterwise"), "normalization"),
+    (dict(max_overhead=0), "max_overhead"),
+    (dict(max_eval_seconds=-1.0), "max_eval_seconds"),
+])
+def test_bad_arguments_fail_at_construction(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LandscapeCallback("Pendulum-v1", **kwargs)
+
+
+def test_nondeterministic_eval_env_fails_at_construction():
+    with pytest.raises(ValueError, match=r"landscape_gym\.wrappers\.DeterministicReset"):
+        LandscapeCallback(_Unseeded, max_steps=10)
+
+
+def test_model_without_actor_fails_before_training(tmp_path):
+    model = DQN("MlpPolicy", "CartPole-v1", policy_kwargs=dict(net_arch=[8]), device="cpu", learning_starts=10)
+    with pytest.raises(ValueError, match="has no actor"):
+        model.learn(100, callback=LandscapeCallback("CartPole-v1", log_dir=tmp_path))
+    assert model.num_timesteps == 0
+
+
+def test_action_space_mismatch_fails_before_training(tmp_path):
+    model = _ppo()
+    with pytest.raises(ValueError, match="action space"):
+        model.learn(64, callback=LandscapeCallback("MountainCarContinuous-v0", log_dir=tmp_path))
+    assert model.num_timesteps == 0
