@@ -1,0 +1,3 @@
+# DeterministicReset: the same initial state every episode (the paper removed initial-state randomization).
+determinism:
+  enabled: true

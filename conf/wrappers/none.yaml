@@ -1,0 +1,1 @@
+# No wrappers: the env as gymnasium.make gives it (random initial state).

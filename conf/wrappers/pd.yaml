@@ -1,0 +1,3 @@
+# TargetStateActions: actions are target joint positions, PD-controlled (§5).
+pd:
+  enabled: true

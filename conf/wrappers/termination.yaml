@@ -1,0 +1,4 @@
+# Early termination by joint ranges (MuJoCo), on top of the env's own is_healthy.
+# Set ranges with e.g. 'wrappers.termination.qpos_ranges={rootz: [0.7, 2.0]}'.
+termination:
+  enabled: true
