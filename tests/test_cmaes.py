@@ -150,3 +150,18 @@ def test_blas_pinned_during_the_run_and_restored(tmp_path, monkeypatch):
 def test_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         run_cmaes(Ellipsoid(), progress=False, **kwargs)
+
+
+@pytest.mark.slow
+def test_fig11_script_smoke(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "fig11"
+    subprocess.run([sys.executable, "scripts/fig11_cmaes_pendulum.py", "--out", str(out), "--runs", "1",
+                    "--generations", "3", "--horizons", "5", "--workers", "1"], check=True, capture_output=True)
+    data = json.loads((out / "fig11.json").read_text())
+    assert set(data["results"]) == {f"{k}/{a}/T5" for k in ("cost", "reward") for a in ("torque", "target_angle")}
+    assert len(data["results"]["cost/torque/T5"]["mean_distance"]) == 3
+    assert (out / "fig11.png").stat().st_size > 10_000

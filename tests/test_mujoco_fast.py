@@ -107,3 +107,13 @@ def test_fast_rollout_shape_error():
         fast.rollout(np.zeros((2, 5, 3)))
     with pytest.raises(ValueError, match="does not support"):
         MujocoFastRollout(lambda: gym.make("landscape_gym/InvertedPendulum-v0"), horizon_steps=4)
+
+
+@pytest.mark.slow
+def test_benchmark_script_smoke():
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "scripts/bench_trajectory.py", "--k", "4", "--horizon", "3", "--repeats",
+                          "1", "--threads", "2"], check=True, capture_output=True, text=True)
+    assert "mj_step loop, 2 threads" in res.stdout and "target fast" in res.stdout

@@ -1,0 +1,201 @@
+"""Reproduce Fig. 11: CMA-ES on the pendulum trajectory, distance to the true optimum vs generations.
+
+Four problem formulations (§8): cost (eq 3) or exponentiated reward (eq 4), actions as torques or as target
+angles through the §5 PD controller; several horizons T; CMA-ES with population 100; the mean over runs of the
+Euclidean distance between the best point so far and the true optimum (all zeros: the pendulum starts upright).
+
+Every run starts from ``x0 ~ N(0, x0_std² I)`` (the same draw for the four formulations of one run index and
+T) with ``sigma0``. Runs are spread over worker processes, each single-threaded (torch/BLAS threads pinned
+to 1: with more threads than cores the workers fight over the two cores of the reference machine).
+
+Usage::
+
+    python scripts/fig11_cmaes_pendulum.py                 # default size: a few minutes on 2 cores
+    python scripts/fig11_cmaes_pendulum.py --full          # the paper's 10 runs, T = 10, 50, 100, 200
+    python scripts/fig11_cmaes_pendulum.py --out outputs/fig11 --runs 3 --horizons 10 50 --generations 100
+
+Writes ``fig11.png`` and ``fig11.json`` (every curve's numbers and the settings) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FORMULATIONS: tuple[tuple[str, str], ...] = (
+    ("cost", "torque"),
+    ("cost", "target_angle"),
+    ("reward", "torque"),
+    ("reward", "target_angle"),
+)
+
+
+@dataclass
+class Config:
+    """Settings of one Fig. 11 reproduction."""
+
+    out: str = "outputs/fig11"
+    """Output folder."""
+    horizons: list[int] = field(default_factory=lambda: [10, 50, 100])
+    """Trajectory lengths T (one panel each)."""
+    runs: int = 5
+    """Independent CMA-ES runs per formulation and T (the paper: 10)."""
+    generations: int = 250
+    """Generations per run."""
+    popsize: int = 100
+    """CMA-ES population (the paper: 100)."""
+    sigma0: float = 0.5
+    """Initial CMA-ES step size."""
+    x0_std: float = 0.5
+    """Standard deviation of the random initial mean."""
+    seed: int = 0
+    """Base seed: run r of horizon T uses seed + 1000·T + r."""
+    workers: int = 2
+    """Worker processes."""
+
+
+def run_one(kind: str, action_space: str, horizon: int, run: int, cfg: Config) -> dict:
+    """One CMA-ES run; returns the per-generation distance of the best point so far to the optimum."""
+    from landscape_gym.cmaes import run_cmaes
+    from landscape_gym.objectives.pendulum import PendulumTrajectory
+
+    f = PendulumTrajectory(horizon=horizon, action_space=action_space, kind=kind)
+    seed = cfg.seed + 1000 * horizon + run
+    x0 = np.random.default_rng(seed).normal(0.0, cfg.x0_std, f.dim)
+    dist: list[float] = []
+    mean_dist: list[float] = []
+
+    def record(state) -> None:
+        dist.append(float(np.linalg.norm(state.best_x - f.center)))
+        mean_dist.append(float(np.linalg.norm(state.mean - f.center)))
+
+    t0 = time.perf_counter()
+    res = run_cmaes(f, sigma0=cfg.sigma0, popsize=cfg.popsize, seed=seed, x0=x0, max_generations=cfg.generations,
+                    hooks=[record], progress=False)
+    # pycma's own criteria (tolfun, ...) may end a converged run early: the best point then stays where it is.
+    pad = cfg.generations - len(dist)
+    dist += [dist[-1]] * pad
+    mean_dist += [mean_dist[-1]] * pad
+    return {"kind": kind, "action_space": action_space, "horizon": horizon, "run": run, "seed": seed,
+            "distance": dist, "mean_distance": mean_dist, "fbest": res.fbest, "generations_run": res.generations,
+            "stop": {k: str(v) for k, v in res.stop.items()}, "seconds": time.perf_counter() - t0,
+            "initial_distance": float(np.linalg.norm(x0))}
+
+
+def _worker_init() -> None:
+    from landscape_gym.execution import pin_threads
+
+    pin_threads(1)
+
+
+def plot(results: dict, cfg: Config) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    horizons = cfg.horizons
+    fig, axes = plt.subplots(1, len(horizons), figsize=(4.2 * len(horizons), 3.9), squeeze=False, sharey=True)
+    colors = {("cost", "torque"): "#d62728", ("reward", "torque"): "#ff7f0e",
+              ("cost", "target_angle"): "#1f4e9c", ("reward", "target_angle"): "#17becf"}
+    styles = {"cost": "-", "reward": "--"}
+    names = {"torque": "torques", "target_angle": "target angles"}
+    gens = np.arange(1, cfg.generations + 1)
+    for ax, horizon in zip(axes[0], horizons, strict=True):
+        for kind, action in FORMULATIONS:
+            curves = np.array(results[f"{kind}/{action}/T{horizon}"]["distance"])
+            mean = curves.mean(axis=0)
+            ax.plot(gens, mean, color=colors[kind, action], ls=styles[kind], lw=2, zorder=3 if kind == "reward" else 2,
+                    label=f"{kind} minimization, {names[action]}" if kind == "cost"
+                    else f"reward maximization, {names[action]}")
+            ax.fill_between(gens, curves.min(axis=0), curves.max(axis=0), color=colors[kind, action], alpha=0.08, lw=0)
+        ax.set_yscale("log")
+        ax.set_title(f"T = {horizon}")
+        ax.set_xlabel("generation")
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0, 0].set_ylabel("distance to the true optimum\n(best so far, mean of runs)")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, frameon=False, fontsize=9)
+    fig.suptitle(f"CMA-ES on the pendulum trajectory (population {cfg.popsize}, {cfg.runs} runs; band: min–max)",
+                 fontsize=11)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=130)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default=Config.out)
+    parser.add_argument("--full", action="store_true",
+                        help="the paper's size: 10 runs, T = 10 50 100 200, 500 generations")
+    parser.add_argument("--horizons", type=int, nargs="+")
+    parser.add_argument("--runs", type=int)
+    parser.add_argument("--generations", type=int)
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    args = parser.parse_args(argv)
+    cfg = Config(out=args.out, workers=args.workers)
+    if args.full:
+        cfg.horizons, cfg.runs, cfg.generations = [10, 50, 100, 200], 10, 500
+    cfg.horizons = args.horizons or cfg.horizons
+    cfg.runs = args.runs or cfg.runs
+    cfg.generations = args.generations or cfg.generations
+    for name in ("runs", "generations", "workers"):
+        if getattr(cfg, name) < 1:
+            parser.error(f"`--{name}` should be >= 1. Received {getattr(cfg, name)}")
+    if any(h < 1 for h in cfg.horizons):
+        parser.error(f"`--horizons` should be >= 1. Received {cfg.horizons}")
+
+    from tqdm.auto import tqdm
+
+    from landscape_gym.landscape import atomic_write_bytes
+
+    tasks = [(kind, action, horizon, run) for horizon in cfg.horizons for kind, action in FORMULATIONS
+             for run in range(cfg.runs)]
+    runs: list[dict] = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=cfg.workers, initializer=_worker_init) as pool:
+        futures = [pool.submit(run_one, *task, cfg) for task in tasks]
+        for fut in tqdm(as_completed(futures), total=len(futures), desc="Fig. 11 CMA-ES runs", unit="run"):
+            runs.append(fut.result())
+    wall = time.perf_counter() - t0
+    runs.sort(key=lambda r: (r["horizon"], r["kind"], r["action_space"], r["run"]))
+    results = {}
+    for horizon in cfg.horizons:
+        for kind, action in FORMULATIONS:
+            group = [r for r in runs if (r["horizon"], r["kind"], r["action_space"]) == (horizon, kind, action)]
+            d = np.array([r["distance"] for r in group])
+            results[f"{kind}/{action}/T{horizon}"] = {
+                "distance": d.tolist(),
+                "mean_distance_of_cma_mean": np.mean([r["mean_distance"] for r in group], axis=0).tolist(),
+                "mean_distance": d.mean(axis=0).tolist(),
+                "final_distance_mean": float(d[:, -1].mean()),
+                "final_distance_per_run": d[:, -1].tolist(),
+                "fbest_per_run": [r["fbest"] for r in group],
+                "stop_per_run": [r["stop"] for r in group],
+            }
+    out = Path(cfg.out)
+    atomic_write_bytes(out / "fig11.png", plot(results, cfg))
+    summary = {"config": asdict(cfg), "wall_seconds": wall, "results": results}
+    atomic_write_bytes(out / "fig11.json", json.dumps(summary, indent=1).encode())
+    print(f"{'T':>5} {'formulation':<28} {'final distance (mean of runs)':>30}")
+    for horizon in cfg.horizons:
+        for kind, action in FORMULATIONS:
+            r = results[f"{kind}/{action}/T{horizon}"]
+            print(f"{horizon:>5} {kind + ' / ' + action:<28} {r['final_distance_mean']:>30.3e}")
+    print(f"wrote {out / 'fig11.png'} and {out / 'fig11.json'} in {wall:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
