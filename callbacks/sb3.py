@@ -224,7 +224,8 @@ class LandscapeCallback(BaseCallback):
             self.model, self.make_env, n_episodes=self.n_episodes, max_steps=self.max_steps,
             deterministic=self.deterministic, seed=self.seed, check_determinism=False,
         )
-        self.plane = self._draw_plane(self.objective.center)
+        if self.plane is None or self.plane.dim != self.objective.dim:  # kept across learn() calls of one run
+            self.plane = self._draw_plane(self.objective.center)
         tb = next((f for f in self.logger.output_formats if isinstance(f, TensorBoardOutputFormat)), None)
         if tb is not None:
             self.writer = LandscapeTensorBoardWriter(writer=tb.writer)
