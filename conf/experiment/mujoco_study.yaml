@@ -9,14 +9,14 @@ defaults:
   - override /wrappers: [determinism]
   - override /hydra/launcher: local2
 
-total_timesteps: 20000
+total_timesteps: 10000
 budgets:
-  ppo: 10240  # 5 PPO updates of n_steps=2048
-  sac: 3000   # one gradient step per env step: the costliest step of the three here
+  ppo: 4096  # 2 PPO updates of SB3's n_steps=2048
+  sac: 1500  # one gradient step per env step: the costliest step of the three here
 landscape:
-  resolution: 7
-  slices: 2
-  final_resolution: 13
+  resolution: 5
+  slices: 1
+  final_resolution: 11
   extent: 1.0
   blur: 1.0
 progress: false

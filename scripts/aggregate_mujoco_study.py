@@ -1,0 +1,172 @@
+"""Aggregate a `landscape-gym -m experiment=mujoco_study` sweep into the paper's Fig. 18 and Fig. 22-25.
+
+    python scripts/aggregate_mujoco_study.py outputs/mujoco_study/<date> [--out DIR]
+
+Reads every run folder of the sweep (``summary.json``, ``curve.npz``, ``final_landscape.npz``) and writes, into
+``--out`` (default: the sweep folder):
+
+- ``fig18_best_return.png``: best return so far against simulated steps, one panel per horizon, one line per
+  method, mean ± std over seeds and envs. Returns are normalized to [0, 1] per env and horizon over all runs
+  and methods (the paper normalizes per task over all runs and methods; here per horizon too, because a
+  20 s episode earns 20 times the return of a 1 s one).
+- ``fig22_landscapes_<env>.png`` (Hopper; 23 HalfCheetah, 24 Walker2d, 25 Humanoid): the final landscape of
+  each method (rows) and horizon (columns) around the found optimum, of the first seed, blurred as the run's
+  ``landscape.blur`` says.
+- ``study_summary.json``: per run the best return, simulated steps and wall time; totals per method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from landscape_gym.landscape import load_landscape
+from landscape_gym.plotting import landscape_grid_figure, save_figure
+
+METHODS = {"cmaes": "CMA-ES (trajectory)", "ppo": "PPO (policy)", "sac": "SAC (policy)"}
+FIGURE_NUMBER = {"hopper": 22, "halfcheetah": 23, "walker2d": 24, "humanoid": 25}
+
+
+def load_runs(sweep: Path) -> list[dict]:
+    runs = []
+    for summary_path in sorted(sweep.glob("*/summary.json")):
+        summary = json.loads(summary_path.read_text())
+        if summary.get("run") != "train":
+            continue
+        folder = summary_path.parent
+        with np.load(folder / "curve.npz") as z:
+            summary["curve_steps"], summary["curve_best"] = z["simulated_steps"], z["best_return"]
+        summary["folder"] = folder
+        runs.append(summary)
+    if not runs:
+        raise SystemExit(f"no finished runs (*/summary.json) under {sweep}")
+    return runs
+
+
+def best_so_far_on(steps: np.ndarray, best: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """The step function 'best return so far' sampled on ``grid`` (NaN before the first value, after the end)."""
+    idx = np.searchsorted(steps, grid, side="right") - 1
+    out = np.where(idx >= 0, best[np.clip(idx, 0, None)], np.nan)
+    return np.where(grid <= steps[-1], out, np.nan)
+
+
+def curves_figure(runs: list[dict], horizons: list[float]):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    # Normalization range per (env, horizon), over every run and method.
+    lo: dict[tuple, float] = defaultdict(lambda: np.inf)
+    hi: dict[tuple, float] = defaultdict(lambda: -np.inf)
+    for r in runs:
+        key = (r["env"], r["horizon_s"])
+        finite = r["curve_best"][np.isfinite(r["curve_best"])]
+        if finite.size:
+            lo[key], hi[key] = min(lo[key], finite.min()), max(hi[key], finite.max())
+    fig = Figure(figsize=(3.4 * len(horizons), 3.4), dpi=110)
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(1, len(horizons), i + 1) for i in range(len(horizons))]
+    for ax, h in zip(axes, horizons, strict=True):
+        for j, (method, label) in enumerate(METHODS.items()):
+            mine = [r for r in runs if r["horizon_s"] == h and r["algo"] == method]
+            if not mine:
+                continue
+            end = max(int(r["curve_steps"][-1]) for r in mine)
+            grid = np.linspace(0, end, 200)
+            ys = []
+            for r in mine:
+                key = (r["env"], h)
+                span = max(hi[key] - lo[key], 1e-12)
+                ys.append((best_so_far_on(r["curve_steps"], r["curve_best"], grid) - lo[key]) / span)
+            ys = np.asarray(ys)
+            with np.errstate(all="ignore"):
+                mean, std = np.nanmean(ys, axis=0), np.nanstd(ys, axis=0)
+            color = f"C{j}"
+            ax.plot(grid, mean, color=color, label=f"{label} (n={len(mine)})")
+            ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.2, linewidth=0)
+        ax.set_title(f"horizon {h:g} s", fontsize=10)
+        ax.set_xlabel("simulated steps")
+        ax.set_ylim(-0.05, 1.1)
+        ax.grid(True, alpha=0.3)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 3))
+    axes[0].set_ylabel("normalized best return (mean ± std)")
+    axes[0].legend(fontsize=7, loc="lower right")
+    envs = sorted({r["env"] for r in runs})
+    fig.suptitle(f"Best return vs simulated steps ({', '.join(envs)}; normalized per env and horizon)",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def landscape_grid(runs: list[dict], env: str, horizons: list[float]):
+    rows, labels = [], []
+    for method, label in METHODS.items():
+        row = []
+        for h in horizons:
+            mine = sorted((r for r in runs if r["env"] == env and r["algo"] == method and r["horizon_s"] == h),
+                          key=lambda r: r["seed"])
+            ls = None
+            if mine and (mine[0]["folder"] / "final_landscape.npz").exists():
+                ls = load_landscape(mine[0]["folder"] / "final_landscape.npz")
+                blur = _blur(mine[0]["folder"])
+                if blur:
+                    ls = ls.blurred(blur)
+            row.append(ls)
+        if any(ls is not None for ls in row):
+            rows.append(row)
+            labels.append(label)
+    env_id = next(r["env_id"] for r in runs if r["env"] == env)
+    return landscape_grid_figure(
+        rows, row_labels=labels, col_labels=[f"{h:g} s" for h in horizons],
+        title=f"{env_id}: landscapes around the found optimum (rows: method, columns: horizon; seed 0)",
+    )
+
+
+def _blur(folder: Path) -> float | None:
+    from omegaconf import OmegaConf
+
+    cfg = folder / ".hydra" / "config.yaml"
+    return OmegaConf.load(cfg).landscape.blur if cfg.exists() else None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("sweep", type=Path, help="the sweep folder (outputs/mujoco_study/<date>)")
+    parser.add_argument("--out", type=Path, help="output folder (default: the sweep folder)")
+    args = parser.parse_args()
+    out = args.out or args.sweep
+    out.mkdir(parents=True, exist_ok=True)
+    runs = load_runs(args.sweep)
+    horizons = sorted({r["horizon_s"] for r in runs})
+
+    save_figure(curves_figure(runs, horizons), out / "fig18_best_return.png")
+    written = ["fig18_best_return.png"]
+    for env in sorted({r["env"] for r in runs}):
+        name = f"fig{FIGURE_NUMBER.get(env, 0):02d}_landscapes_{env}.png"
+        save_figure(landscape_grid(runs, env, horizons), out / name)
+        written.append(name)
+
+    per_method: dict[str, dict[str, float]] = defaultdict(lambda: {"runs": 0, "seconds": 0.0, "steps": 0})
+    for r in runs:
+        m = per_method[r["algo"]]
+        m["runs"] += 1
+        m["seconds"] += r["seconds"]
+        m["steps"] += r["simulated_steps"]
+    summary = {
+        "sweep": str(args.sweep),
+        "runs": [{k: r[k] for k in ("env", "algo", "horizon_s", "seed", "best_return", "simulated_steps",
+                                    "total_timesteps", "seconds")} for r in runs],
+        "per_method": dict(per_method),
+        "run_seconds_total": sum(r["seconds"] for r in runs),
+    }
+    (out / "study_summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    print(f"{len(runs)} runs aggregated; wrote {', '.join(written)} and study_summary.json to {out}")
+    for method, m in per_method.items():
+        print(f"  {method}: {m['runs']} runs, {m['seconds']:.0f} s of run time, {m['steps']} simulated steps")
+
+
+if __name__ == "__main__":
+    main()

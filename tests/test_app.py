@@ -1,0 +1,121 @@
+"""The ``landscape-gym`` command end to end, in a subprocess, with tiny budgets."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = ["env=pendulum", "horizon_s=2", "total_timesteps=128", "algo.n_steps=64", "algo.batch_size=32",
+        "algo.n_epochs=1", "+algo.policy_kwargs.net_arch=[8]", "landscape.resolution=3", "landscape.slices=2",
+        "landscape.final_resolution=5", "progress=false"]
+TINY_CMAES = ["algo=cmaes", "env=pendulum", "horizon_s=2", "total_timesteps=1000", "landscape.resolution=3",
+              "landscape.slices=2", "landscape.final_resolution=5", "progress=false"]
+
+
+def run(args: list[str], cwd: Path, module: str = "landscape_gym.app",
+        check: bool = True) -> subprocess.CompletedProcess:
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    out = subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, env=env,
+                         timeout=600)
+    if check and out.returncode != 0:
+        raise AssertionError(f"exit {out.returncode}\nstdout:\n{out.stdout}\nstderr:\n{out.stderr[-4000:]}")
+    return out
+
+
+def tensorboard_tags(folder: Path) -> set[str]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags: set[str] = set()
+    for events in folder.rglob("events.out.tfevents.*"):
+        acc = EventAccumulator(str(events), size_guidance={"images": 0, "scalars": 0, "tensors": 0})
+        acc.Reload()
+        found = acc.Tags()
+        tags |= set(found["scalars"]) | set(found["images"]) | set(found["tensors"])
+    return tags
+
+
+def check_run_dir(run_dir: Path, algo: str) -> None:
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["algo"] == algo and summary["landscape_slices"] >= 2
+    for name in ("curve.npz", "final_landscape.npz", "final_landscape.json", "final_landscape.png",
+                 ".hydra/config.yaml", ".hydra/resolved_config.yaml"):
+        assert (run_dir / name).exists(), name
+    assert (run_dir / ("trajectory.npz" if algo == "cmaes" else "model.zip")).exists()
+    assert list((run_dir / "landscapes").glob("*/landscape.npz")) or list((run_dir / "landscapes").glob("*.npz"))
+    tags = tensorboard_tags(run_dir / "tb")
+    assert {"landscape/slice", "landscape/center_value", "landscape/kappa_2d", "charts/best_return"} <= tags, tags
+
+
+@pytest.mark.slow
+def test_single_run_writes_results_and_tensorboard_landscapes(tmp_path):
+    run_dir = tmp_path / "run"
+    out = run([*TINY, f"hydra.run.dir={run_dir}"], cwd=tmp_path)
+    check_run_dir(run_dir, "ppo")
+    assert f"tensorboard --logdir {run_dir}" in out.stdout
+    # The offline slice of the saved model, finer than the run's.
+    sliced = run([str(run_dir / "model.zip"), "--resolution", "5", "--out", str(tmp_path / "offline"),
+                  "--no-progress"], cwd=tmp_path, module="landscape_gym.offline")
+    assert (tmp_path / "offline" / "landscape.png").exists(), sliced.stdout
+    from landscape_gym.landscape import load_landscape
+
+    assert load_landscape(tmp_path / "offline" / "landscape").values.shape == (5, 5)
+
+
+@pytest.mark.slow
+def test_cmaes_run_and_offline_slice_of_its_trajectory(tmp_path):
+    run_dir = tmp_path / "run"
+    run([*TINY_CMAES, f"hydra.run.dir={run_dir}"], cwd=tmp_path)
+    check_run_dir(run_dir, "cmaes")
+    run([str(run_dir / "trajectory.npz"), "--resolution", "5", "--out", str(tmp_path / "offline"), "--no-progress"],
+        cwd=tmp_path, module="landscape_gym.offline")
+    assert (tmp_path / "offline" / "landscape.npz").exists()
+
+
+@pytest.mark.slow
+def test_multirun_with_two_joblib_jobs(tmp_path):
+    sweep = tmp_path / "sweep"
+    common = [a for a in TINY if not a.startswith(("algo.", "+algo.", "total_timesteps"))]
+    out = run(["-m", "hydra/launcher=local2", "algo=ppo,cmaes", *common, "total_timesteps=1000", "+budgets.ppo=128",
+               f"hydra.sweep.dir={sweep}"], cwd=tmp_path)
+    dirs = sorted(p for p in sweep.iterdir() if p.is_dir())
+    assert len(dirs) == 2, (dirs, out.stdout)
+    for d in dirs:
+        check_run_dir(d, json.loads((d / "summary.json").read_text())["algo"])
+    assert "n_jobs=2" in out.stdout + out.stderr
+
+
+def test_a_wrong_key_fails_before_training_with_a_message_naming_it(tmp_path):
+    out = run(["algo.lerning_rate=1", f"hydra.run.dir={tmp_path / 'never'}"], cwd=tmp_path, check=False)
+    assert out.returncode != 0 and "lerning_rate" in out.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_wrong_value_fails_with_a_message_naming_the_key(tmp_path):
+    out = run(["algo=cmaes", "algo.variant=ful", f"hydra.run.dir={tmp_path / 'run'}"], cwd=tmp_path, check=False)
+    assert out.returncode != 0 and "algo.variant" in out.stderr and "ful" in out.stderr
+    assert not (tmp_path / "run" / "summary.json").exists()
+
+
+@pytest.mark.slow
+def test_configs_ship_in_the_wheel(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
+                   check=True, capture_output=True, text=True)
+    (wheel,) = wheels.glob("landscape_gym-*.whl")
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+                   check=True, capture_output=True, text=True)
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "experiment=mujoco_study", "--cfg", "job"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
+    assert "id: Hopper-v5" in out.stdout and "ppo: 4096" in out.stdout
+    probe = "import landscape_gym.conf as c; print(c.__file__)"
+    where = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True,
+                           check=True).stdout.strip()
+    assert Path(where).is_relative_to(site) and (Path(where).parent / "algo" / "sac.yaml").exists()
