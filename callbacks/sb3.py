@@ -21,7 +21,8 @@ Lifecycle (SB3's template methods; the callback reaches training only through ``
 4. ``_on_step``: at every multiple of ``every_timesteps`` (crossed, with vectorized envs) a slice is taken,
    unless the landscape time so far would exceed ``max_overhead`` of the training time (then it waits for the
    next multiple). It always returns True: the callback never stops training.
-5. ``_on_training_end``: writers are flushed, the evaluation envs closed.
+5. ``_on_training_end``: writers are flushed, the evaluation envs closed. Calling ``learn()`` again (with
+   ``reset_num_timesteps=False``) goes on with the same plane, cadence and overhead account.
 
 Training is never changed: the evaluation reads the parameters (never writes them), runs on its own env copies
 under ``torch.no_grad()`` with one torch thread, and the global random streams (torch, numpy, python) and the
@@ -214,7 +215,9 @@ class LandscapeCallback(BaseCallback):
         self.eval_seconds_total = 0.0
         self._next_at = self.every_timesteps
         self._start = time.perf_counter()
+        self._seconds_before = 0.0  # wall-clock seconds of earlier learn() calls of this run
         self._last_cost = 0.0
+        self._hparams_logged = False
 
     # -- lifecycle -------------------------------------------------------------------------------------
     def _init_callback(self) -> None:
@@ -241,10 +244,11 @@ class LandscapeCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._start = time.perf_counter()
-        self.eval_seconds_total = 0.0
         assert self.writer is not None
-        self.writer.log_hparams(self._hparams())
-        if self.at_start:
+        if not self._hparams_logged:
+            self.writer.log_hparams(self._hparams())
+            self._hparams_logged = True
+        if self.at_start and not self.snapshots:
             self._take_slice()
 
     def _on_step(self) -> bool:
@@ -254,6 +258,7 @@ class LandscapeCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
+        self._seconds_before += time.perf_counter() - self._start
         if self.writer is not None:
             self.writer.close()
         if self.objective is not None:
@@ -274,7 +279,7 @@ class LandscapeCallback(BaseCallback):
 
     def _take_slice(self) -> None:
         t0 = time.perf_counter()
-        training_seconds = t0 - self._start - self.eval_seconds_total
+        training_seconds = self._seconds_before + (t0 - self._start) - self.eval_seconds_total
         if (self.max_overhead is not None and self.snapshots
                 and self.eval_seconds_total + self._last_cost > self.max_overhead * training_seconds):
             self.skipped += 1

@@ -4,11 +4,11 @@
     python scripts/bench_callback_overhead.py --long        # 1M steps, the default cadence (hours)
     python scripts/bench_callback_overhead.py --timesteps 200000 --every 50000
 
-Both runs use the same seed and the callback's defaults (11 x 11 grid, extent 1, one deterministic episode,
-filter normalization, ``max_overhead=0.1``) unless overridden; the script prints the wall-clock and the CPU
-time of both runs and their ratios, the time the callback itself measured, and checks that the final
-parameters are bit-identical. Everything runs single-threaded, so the CPU-time ratio is the overhead even on a
-machine shared with other work (where wall-clock times mostly measure the neighbours).
+Both runs use the same seed and take turns every ``--chunk`` steps (``learn(reset_num_timesteps=False)``), so
+both see the same machine load. The callback runs with its defaults (11 x 11 grid, extent 1, one deterministic
+episode, filter normalization, ``max_overhead=0.1``) unless overridden. The script prints the wall-clock and
+CPU time of both runs and their ratios, the landscape time the callback itself measured, and checks that the
+final parameters are bit-identical. Everything runs single-threaded.
 """
 
 from __future__ import annotations
@@ -25,13 +25,19 @@ from stable_baselines3 import PPO
 from landscape_gym.execution import pin_threads
 
 
-def train(timesteps: int, seed: int, callback: LandscapeCallback | None, log_dir: str
-          ) -> tuple[float, float, PPO]:
-    """Wall-clock seconds, CPU seconds of this process, and the trained model."""
-    model = PPO("MlpPolicy", "Hopper-v5", seed=seed, device="cpu", tensorboard_log=log_dir)
-    t0, c0 = time.perf_counter(), time.process_time()
-    model.learn(timesteps, callback=callback)
-    return time.perf_counter() - t0, time.process_time() - c0, model
+class Run:
+    """One PPO run trained chunk by chunk, with its wall-clock and CPU seconds summed over the chunks."""
+
+    def __init__(self, seed: int, callback: LandscapeCallback | None, log_dir: str) -> None:
+        self.model = PPO("MlpPolicy", "Hopper-v5", seed=seed, device="cpu", tensorboard_log=log_dir)
+        self.callback = callback
+        self.wall = self.cpu = 0.0
+
+    def train(self, timesteps: int) -> None:
+        t0, c0 = time.perf_counter(), time.process_time()
+        self.model.learn(timesteps, callback=self.callback, reset_num_timesteps=False)
+        self.wall += time.perf_counter() - t0
+        self.cpu += time.process_time() - c0
 
 
 def main() -> None:
@@ -41,6 +47,8 @@ def main() -> None:
     parser.add_argument("--resolution", type=int, default=None, help="grid points per axis (default: the callback's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--long", action="store_true", help="1M timesteps (overrides --timesteps)")
+    parser.add_argument("--chunk", type=int, default=10_240,
+                        help="the two runs take turns every this many steps, so both see the same machine load")
     args = parser.parse_args()
     timesteps = 1_000_000 if args.long else args.timesteps
     # One thread: torch's default thread count made PPO 8x slower on this project's 2-core machines.
@@ -48,13 +56,20 @@ def main() -> None:
 
     options = {k: v for k, v in (("every_timesteps", args.every), ("resolution", args.resolution)) if v is not None}
     with tempfile.TemporaryDirectory() as tmp:
-        plain_s, plain_cpu, plain = train(timesteps, args.seed, None, f"{tmp}/plain")
         callback = LandscapeCallback("Hopper-v5", **options)
-        logged_s, logged_cpu, logged = train(timesteps, args.seed, callback, f"{tmp}/logged")
+        plain_run, logged_run = Run(args.seed, None, f"{tmp}/plain"), Run(args.seed, callback, f"{tmp}/logged")
+        done = 0
+        while done < timesteps:
+            n = min(args.chunk, timesteps - done)
+            plain_run.train(n)
+            logged_run.train(n)
+            done += n
+    plain, logged = plain_run.model, logged_run.model
+    plain_s, plain_cpu, logged_s, logged_cpu = plain_run.wall, plain_run.cpu, logged_run.wall, logged_run.cpu
     identical = all(torch.equal(a, b) for a, b in zip(plain.policy.state_dict().values(),
                                                        logged.policy.state_dict().values(), strict=True))
     slices = callback.history.get("timesteps", [])
-    print(f"PPO Hopper-v5, {timesteps} timesteps, seed {args.seed}")
+    print(f"PPO Hopper-v5, {timesteps} timesteps, seed {args.seed}, runs alternating every {args.chunk} steps")
     print(f"  without callback: {plain_s:8.1f} s wall, {plain_cpu:8.1f} s CPU")
     print(f"  with callback:    {logged_s:8.1f} s wall, {logged_cpu:8.1f} s CPU  ({len(slices)} slices at "
           f"{[int(s) for s in slices]}, {callback.skipped} skipped by max_overhead)")

@@ -10,6 +10,7 @@ import pytest
 from landscape_gym.callbacks import SCALAR_TAGS, CMAESLandscapeHook, LandscapeTensorBoardWriter
 from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALARS, TENSORS, EventAccumulator
 
+from landscape_gym.cmaes import GenerationState, run_cmaes
 from landscape_gym.landscape import load_landscape
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.test_functions import IllConditionedQuadratic
@@ -29,7 +30,7 @@ class CountingSphere(Objective):
 
 @dataclass
 class StandInState:
-    """The fields of landscape_gym.cmaes.GenerationState that the hook reads."""
+    """landscape_gym.cmaes.GenerationState's fields, with principal axes set by the test."""
 
     generation: int
     mean: np.ndarray
@@ -57,6 +58,12 @@ def _events(path) -> EventAccumulator:
     acc = EventAccumulator(str(path), size_guidance={SCALARS: 0, IMAGES: 0, TENSORS: 0})
     acc.Reload()
     return acc
+
+
+def test_stand_in_has_the_driver_fields():
+    from dataclasses import fields
+
+    assert {f.name for f in fields(GenerationState)} <= {f.name for f in fields(StandInState)}
 
 
 def test_hook_schedule_tags_and_files(tmp_path):
@@ -107,15 +114,14 @@ def test_covariance_plane(tmp_path):
 
 
 def test_with_the_cmaes_driver(tmp_path):
-    cmaes = pytest.importorskip("landscape_gym.cmaes")
     f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
     x0 = np.ones(4)
-    plain = cmaes.run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False)
+    plain = run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False)
     writer = LandscapeTensorBoardWriter(tmp_path)
     hooks = [CMAESLandscapeHook(writer=writer, every_generations=4, resolution=5),
              CMAESLandscapeHook(writer=writer, every_generations=6, resolution=5, plane="covariance",
                                 save_dir=tmp_path / "cov")]
-    logged = cmaes.run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False,
+    logged = run_cmaes(f, sigma0=0.5, x0=x0, popsize=8, max_generations=12, seed=3, progress=False,
                              hooks=hooks)
     writer.close()
     np.testing.assert_array_equal(plain.xbest, logged.xbest)  # the hooks do not change the run

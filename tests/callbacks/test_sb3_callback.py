@@ -239,3 +239,14 @@ def test_action_space_mismatch_fails_before_training(tmp_path):
     with pytest.raises(ValueError, match="action space"):
         model.learn(64, callback=LandscapeCallback("MountainCarContinuous-v0", log_dir=tmp_path))
     assert model.num_timesteps == 0
+
+
+def test_continued_training_keeps_plane_and_cadence(tmp_path):
+    model = _ppo()
+    cb = LandscapeCallback("Pendulum-v1", every_timesteps=64, resolution=3, max_steps=10, log_dir=tmp_path,
+                           max_overhead=None, save_model=False)
+    model.learn(64, callback=cb)
+    model.learn(128, callback=cb, reset_num_timesteps=False)
+    assert [p.name for p in cb.snapshots] == ["step-000000064", "step-000000128", "step-000000192"]
+    first, last = (load_landscape(p / "landscape") for p in (cb.snapshots[0], cb.snapshots[-1]))
+    np.testing.assert_array_equal(first.plane.u, last.plane.u)
