@@ -373,6 +373,9 @@ def _report(summary: dict[str, Any], run_dir: Path, tb_root: Path) -> None:
               f"{summary['best_return']:.4g} after {summary['simulated_steps']} simulated steps, "
               f"{summary['landscape_slices']} landscape slices logged")
     print(f"  results: {run_dir}")
+    if summary["run"] != "train":
+        print(f"    {len(list(run_dir.glob('*.png')))} figures (*.png), summary.json, landscapes/")
+        return
     for name in ("final_landscape.png", "landscapes", "model.zip", "trajectory.npz", "curve.npz", "summary.json"):
         if (run_dir / name).exists():
             print(f"    {name}")
@@ -398,7 +401,8 @@ def _run(cfg_node: Any) -> dict[str, Any]:
     cfg: Config = OmegaConf.to_object(cfg_node)  # dataclass instances from here on
     summary = train(cfg, run_dir)
     summary["run_dir"] = str(run_dir)
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    if cfg.run == "train":  # the pendulum study writes its own summary.json
+        (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     _report(summary, run_dir, tb_root)
     return summary
 
