@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from landscape_gym.landscape import load_landscape
-from landscape_gym.plotting import landscape_grid_figure, save_figure
+from landscape_gym.plotting import draw_contour, save_figure
 
 METHODS = {"cmaes": "CMA-ES (trajectory)", "ppo": "PPO (policy)", "sac": "SAC (policy)"}
 FIGURE_NUMBER = {"hopper": 22, "halfcheetah": 23, "walker2d": 24, "humanoid": 25}
@@ -66,7 +67,7 @@ def curves_figure(runs: list[dict], horizons: list[float]):
         finite = r["curve_best"][np.isfinite(r["curve_best"])]
         if finite.size:
             lo[key], hi[key] = min(lo[key], finite.min()), max(hi[key], finite.max())
-    fig = Figure(figsize=(3.4 * len(horizons), 3.4), dpi=110)
+    fig = Figure(figsize=(max(3.4 * len(horizons), 6.0), 3.8), dpi=110)
     FigureCanvasAgg(fig)
     axes = [fig.add_subplot(1, len(horizons), i + 1) for i in range(len(horizons))]
     for ax, h in zip(axes, horizons, strict=True):
@@ -82,7 +83,8 @@ def curves_figure(runs: list[dict], horizons: list[float]):
                 span = max(hi[key] - lo[key], 1e-12)
                 ys.append((best_so_far_on(r["curve_steps"], r["curve_best"], grid) - lo[key]) / span)
             ys = np.asarray(ys)
-            with np.errstate(all="ignore"):
+            with warnings.catch_warnings():  # all-NaN columns (before a first episode ends) stay NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
                 mean, std = np.nanmean(ys, axis=0), np.nanstd(ys, axis=0)
             color = f"C{j}"
             ax.plot(grid, mean, color=color, label=f"{label} (n={len(mine)})")
@@ -95,34 +97,41 @@ def curves_figure(runs: list[dict], horizons: list[float]):
     axes[0].set_ylabel("normalized best return (mean ± std)")
     axes[0].legend(fontsize=7, loc="lower right")
     envs = sorted({r["env"] for r in runs})
-    fig.suptitle(f"Best return vs simulated steps ({', '.join(envs)}; normalized per env and horizon)",
-                 fontsize=10)
+    fig.suptitle(f"Best return vs simulated steps ({', '.join(envs)})\nnormalized to [0, 1] per env and horizon; "
+                 "mean ± std over seeds and envs", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def landscape_grid(runs: list[dict], env: str, horizons: list[float]):
-    rows, labels = [], []
-    for method, label in METHODS.items():
-        row = []
-        for h in horizons:
+    """Rows = method, columns = horizon: the final landscape of the first seed (Fig. 22 style)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    methods = [m for m in METHODS if any(r["env"] == env and r["algo"] == m for r in runs)]
+    fig = Figure(figsize=(3.0 * len(horizons) + 0.8, 2.7 * len(methods) + 0.8), dpi=100)
+    FigureCanvasAgg(fig)
+    for i, method in enumerate(methods):
+        for j, h in enumerate(horizons):
+            ax = fig.add_subplot(len(methods), len(horizons), i * len(horizons) + j + 1)
             mine = sorted((r for r in runs if r["env"] == env and r["algo"] == method and r["horizon_s"] == h),
                           key=lambda r: r["seed"])
-            ls = None
-            if mine and (mine[0]["folder"] / "final_landscape.npz").exists():
-                ls = load_landscape(mine[0]["folder"] / "final_landscape.npz")
-                blur = _blur(mine[0]["folder"])
-                if blur:
-                    ls = ls.blurred(blur)
-            row.append(ls)
-        if any(ls is not None for ls in row):
-            rows.append(row)
-            labels.append(label)
+            path = mine[0]["folder"] / "final_landscape.npz" if mine else None
+            if path is None or not path.exists():
+                ax.axis("off")
+                continue
+            ls = load_landscape(path)
+            blur = _blur(mine[0]["folder"])
+            draw_contour(ax, ls.blurred(blur) if blur else ls, levels=20)
+            ax.tick_params(labelsize=6)
+            ax.set_xlabel("")
+            ax.set_ylabel(METHODS[method] if j == 0 else "", fontsize=9)
+            ax.set_title(f"{h:g} s, d = {ls.plane.dim}", fontsize=9)
     env_id = next(r["env_id"] for r in runs if r["env"] == env)
-    return landscape_grid_figure(
-        rows, row_labels=labels, col_labels=[f"{h:g} s" for h in horizons],
-        title=f"{env_id}: landscapes around the found optimum (rows: method, columns: horizon; seed 0)",
-    )
+    fig.suptitle(f"{env_id} at 20 Hz: landscapes around the found optimum\n(rows: method; columns: horizon, "
+                 "d = parameters; seed 0; yellow is best)", fontsize=10)
+    fig.tight_layout()
+    return fig
 
 
 def _blur(folder: Path) -> float | None:
