@@ -14,8 +14,6 @@ REPO = Path(__file__).resolve().parents[1]
 TINY = ["env=pendulum", "horizon_s=2", "total_timesteps=128", "algo.n_steps=64", "algo.batch_size=32",
         "algo.n_epochs=1", "+algo.policy_kwargs.net_arch=[8]", "landscape.resolution=3", "landscape.slices=2",
         "landscape.final_resolution=5", "progress=false"]
-TINY_CMAES = ["algo=cmaes", "env=pendulum", "horizon_s=2", "total_timesteps=1000", "landscape.resolution=3",
-              "landscape.slices=2", "landscape.final_resolution=5", "progress=false"]
 
 
 def run(args: list[str], cwd: Path, module: str = "landscape_gym.app",
@@ -68,16 +66,6 @@ def test_single_run_writes_results_and_tensorboard_landscapes(tmp_path):
 
 
 @pytest.mark.slow
-def test_cmaes_run_and_offline_slice_of_its_trajectory(tmp_path):
-    run_dir = tmp_path / "run"
-    run([*TINY_CMAES, f"hydra.run.dir={run_dir}"], cwd=tmp_path)
-    check_run_dir(run_dir, "cmaes")
-    run([str(run_dir / "trajectory.npz"), "--resolution", "5", "--out", str(tmp_path / "offline"), "--no-progress"],
-        cwd=tmp_path, module="landscape_gym.offline")
-    assert (tmp_path / "offline" / "landscape.npz").exists()
-
-
-@pytest.mark.slow
 def test_multirun_with_two_joblib_jobs(tmp_path):
     sweep = tmp_path / "sweep"
     common = [a for a in TINY if not a.startswith(("algo.", "+algo.", "total_timesteps"))]
@@ -88,6 +76,11 @@ def test_multirun_with_two_joblib_jobs(tmp_path):
     for d in dirs:
         check_run_dir(d, json.loads((d / "summary.json").read_text())["algo"])
     assert "n_jobs=2" in out.stdout + out.stderr
+    # The offline slice of CMA-ES's best trajectory.
+    (trajectory,) = sweep.glob("*/trajectory.npz")
+    run([str(trajectory), "--resolution", "5", "--out", str(tmp_path / "offline"), "--no-progress"], cwd=tmp_path,
+        module="landscape_gym.offline")
+    assert (tmp_path / "offline" / "landscape.npz").exists()
 
 
 def test_a_wrong_key_fails_before_training_with_a_message_naming_it(tmp_path):
