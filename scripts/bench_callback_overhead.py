@@ -14,6 +14,7 @@ final parameters are bit-identical. Everything runs single-threaded.
 from __future__ import annotations
 
 import argparse
+import random
 import tempfile
 import time
 
@@ -26,18 +27,35 @@ from landscape_gym.execution import pin_threads
 
 
 class Run:
-    """One PPO run trained chunk by chunk, with its wall-clock and CPU seconds summed over the chunks."""
+    """One PPO run trained chunk by chunk, with its wall-clock and CPU seconds summed over the chunks.
+
+    The global random streams (torch, numpy, python) are process-wide, so each run keeps its own copy and puts
+    it in place for its chunks: the two runs then draw exactly what they would draw alone.
+    """
 
     def __init__(self, seed: int, callback: LandscapeCallback | None, log_dir: str) -> None:
         self.model = PPO("MlpPolicy", "Hopper-v5", seed=seed, device="cpu", tensorboard_log=log_dir)
         self.callback = callback
         self.wall = self.cpu = 0.0
+        self.rng = _rng_state()
 
     def train(self, timesteps: int) -> None:
+        _set_rng_state(self.rng)
         t0, c0 = time.perf_counter(), time.process_time()
         self.model.learn(timesteps, callback=self.callback, reset_num_timesteps=False)
         self.wall += time.perf_counter() - t0
         self.cpu += time.process_time() - c0
+        self.rng = _rng_state()
+
+
+def _rng_state() -> tuple:
+    return torch.get_rng_state(), np.random.get_state(), random.getstate()  # noqa: NPY002
+
+
+def _set_rng_state(state: tuple) -> None:
+    torch.set_rng_state(state[0])
+    np.random.set_state(state[1])  # noqa: NPY002
+    random.setstate(state[2])
 
 
 def main() -> None:

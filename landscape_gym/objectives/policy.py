@@ -231,7 +231,7 @@ def _inspect_actor(model: Any) -> _Actor:
         names=[named.get(id(p), f"param{i}") for i, p in enumerate(params)],
         shapes=[tuple(int(s) for s in p.shape) for p in params],
         layers=layers,
-        latent_end=len([m for m in latent]),
+        latent_end=len(latent),
         squash=squash,
         post=post,
         noise=noise if noise != "squashed" or log_std_head is not None else None,
