@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 import torch
-from landscape_gym.callbacks import LandscapeCallback
 from stable_baselines3 import PPO
 
+from landscape_gym.callbacks import LandscapeCallback
 from landscape_gym.execution import pin_threads
 
 

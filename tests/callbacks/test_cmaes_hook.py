@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from landscape_gym.callbacks import SCALAR_TAGS, CMAESLandscapeHook, LandscapeTensorBoardWriter
 from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALARS, TENSORS, EventAccumulator
 
+from landscape_gym.callbacks import SCALAR_TAGS, CMAESLandscapeHook, LandscapeTensorBoardWriter
 from landscape_gym.cmaes import GenerationState, run_cmaes
 from landscape_gym.landscape import load_landscape
 from landscape_gym.objectives.base import Objective

@@ -8,7 +8,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from landscape_gym.callbacks import SCALAR_TAGS, LandscapeCallback
 from stable_baselines3 import A2C, DQN, PPO, SAC, TD3
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
@@ -20,6 +19,7 @@ from tensorboard.backend.event_processing.event_accumulator import (
 )
 
 import landscape_gym  # noqa: F401  (registers the pendulum)
+from landscape_gym.callbacks import SCALAR_TAGS, LandscapeCallback
 from landscape_gym.landscape import load_landscape
 
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
