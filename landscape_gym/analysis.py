@@ -61,7 +61,10 @@ def hessian(objective: TorchObjective, x: Any | None = None) -> np.ndarray:
     def scalar(p: torch.Tensor) -> torch.Tensor:
         return objective.torch_forward(p.unsqueeze(0))[0]
 
-    h = torch.autograd.functional.hessian(scalar, torch.from_numpy(point.copy()), vectorize=True)
+    from landscape_gym.execution import torch_threads
+
+    with torch_threads(1):  # see landscape_gym.execution.torch_threads
+        h = torch.autograd.functional.hessian(scalar, torch.from_numpy(point.copy()), vectorize=True)
     h = h.detach().numpy().astype(np.float64)
     return 0.5 * (h + h.T)
 

@@ -25,6 +25,7 @@ grids or planes.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -32,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BACKENDS", "pin_threads", "run_chunks"]
+__all__ = ["BACKENDS", "pin_threads", "run_chunks", "torch_threads"]
 
 BACKENDS: tuple[str, ...] = ("inprocess", "processes", "ray")
 
@@ -60,6 +61,26 @@ def pin_threads(n: int = 1) -> None:
         torch = sys.modules["torch"]
         if torch.get_num_threads() != n:
             torch.set_num_threads(n)
+
+
+@contextlib.contextmanager
+def torch_threads(n: int = 1) -> Iterator[None]:
+    """Run a block with torch limited to ``n`` intra-op threads, then restore the previous count.
+
+    Used around every batched torch evaluation: on a 2-core machine a 40,000-pendulum batch took
+    4.3 s with torch's default of 2 threads and 0.3 s with 1 (the threads contend with each other and
+    with any other process for the cores, and the per-op work is too small to split).
+    """
+    import torch
+
+    previous = torch.get_num_threads()
+    if previous != n:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        if previous != n:
+            torch.set_num_threads(previous)
 
 
 def _worker_init() -> None:

@@ -121,6 +121,9 @@ class TorchObjective(Objective):
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         import torch
 
-        with torch.no_grad():
+        from landscape_gym.execution import torch_threads
+
+        # One torch thread: on small machines the default thread count made these batches ~13x slower.
+        with torch.no_grad(), torch_threads(1):
             out = self.torch_forward(torch.from_numpy(X))
         return out.detach().cpu().numpy().astype(np.float64)

@@ -258,21 +258,25 @@ class PendulumPolicy(TorchObjective):
         values = simulate(alpha0, self.horizon, self.reform, gain=gain, params=self.params)
         return values.reshape(k, e).mean(dim=1)
 
-    def global_optimum(self, low: float = -2.0, high: float = 2.0, n: int = 4001) -> tuple[float, float]:
-        """Best θ on ``[low, high]``: a dense batched scan, refined by a bounded scalar search."""
-        from scipy.optimize import minimize_scalar
+    def global_optimum(self, low: float = -2.0, high: float = 2.0, n: int = 4001,
+                       refinements: int = 2) -> tuple[float, float]:
+        """Best θ on ``[low, high]``: a dense batched scan, then ``refinements`` finer scans around the best.
 
+        Each refinement scans ±1 cell of the previous grid with ``n`` points, so the final resolution is
+        ``(high − low) / (n − 1) · (2 / (n − 1)) ** refinements``; every scan is one batched call.
+        """
         if not low < high:
             raise ValueError(f"`low` should be < `high`. Received {low}, {high}")
-        thetas = np.linspace(low, high, int(n))
-        vals = self(thetas[:, None])
-        signed = vals if self.sense == "min" else -vals
-        k = int(np.argmin(signed))
-        step = thetas[1] - thetas[0]
-        res = minimize_scalar(lambda th: float((1 if self.sense == "min" else -1) * self(np.array([[th]]))[0]),
-                              bounds=(thetas[k] - step, thetas[k] + step), method="bounded",
-                              options={"xatol": 1e-9})
-        best = float(res.x) if res.fun <= signed[k] else float(thetas[k])
+        if int(n) < 3:
+            raise ValueError(f"`n` should be >= 3. Received {n}")
+        lo, hi = float(low), float(high)
+        best = lo
+        for _ in range(int(refinements) + 1):
+            thetas = np.linspace(lo, hi, int(n))
+            vals = self(thetas[:, None])
+            k = int(np.nanargmin(vals) if self.sense == "min" else np.nanargmax(vals))
+            best, step = float(thetas[k]), thetas[1] - thetas[0]
+            lo, hi = max(float(low), best - step), min(float(high), best + step)
         return best, float(self(np.array([[best]]))[0])
 
     def metadata(self) -> dict[str, Any]:
