@@ -276,6 +276,10 @@ def train_cmaes(cfg: Config, make: EnvBuilder, horizon: int | None, run_dir: Pat
         backend=algo.backend, threads=cfg.threads, seed=cfg.seed,
     )
     popsize = algo.popsize or 4 + int(3 * math.log(objective.dim))
+    if popsize * horizon > cfg.total_timesteps:
+        log.warning("total_timesteps=%d is less than one CMA-ES generation of full-length episodes (popsize %d x %d "
+                    "steps): the run stops before its first generation unless episodes terminate early",
+                    cfg.total_timesteps, popsize, horizon)
     writer = LandscapeTensorBoardWriter(run_dir / "tb" / f"{algo.name}_1")
     hook = CMAESLandscapeHook(
         writer=writer, every_generations=1,  # called only when due, below: the same cadence in steps as SB3's

@@ -87,15 +87,17 @@ def curves_figure(runs: list[dict], horizons: list[float]):
                 warnings.simplefilter("ignore", RuntimeWarning)
                 mean, std = np.nanmean(ys, axis=0), np.nanstd(ys, axis=0)
             color = f"C{j}"
-            ax.plot(grid, mean, color=color, label=f"{label} (n={len(mine)})")
+            # n counts the runs with a value: a run whose budget fit no CMA-ES generation has none.
+            n = sum(bool(np.isfinite(r["curve_best"]).any()) for r in mine)
+            ax.plot(grid, mean, color=color, label=f"{label} (n={n})")
             ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.2, linewidth=0)
         ax.set_title(f"horizon {h:g} s", fontsize=10)
         ax.set_xlabel("simulated steps")
         ax.set_ylim(-0.05, 1.1)
         ax.grid(True, alpha=0.3)
         ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 3))
+        ax.legend(fontsize=6, loc="lower right")
     axes[0].set_ylabel("normalized best return (mean ± std)")
-    axes[0].legend(fontsize=7, loc="lower right")
     envs = sorted({r["env"] for r in runs})
     fig.suptitle(f"Best return vs simulated steps ({', '.join(envs)})\nnormalized to [0, 1] per env and horizon; "
                  "mean ± std over seeds and envs", fontsize=10)
