@@ -34,7 +34,9 @@ Not supported (they take the generic path, the reason logged by the objective):
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -42,7 +44,7 @@ import numpy as np
 
 from landscape_gym.rollout import RolloutResult
 
-__all__ = ["SUPPORTED_ENVS", "MujocoFastRollout", "fast_path_support"]
+__all__ = ["SUPPORTED_ENVS", "MujocoClosedLoop", "MujocoFastRollout", "StepReward", "fast_path_support", "observations"]
 
 SUPPORTED_ENVS: tuple[str, ...] = ("Hopper-v5", "Walker2d-v5", "HalfCheetah-v5")
 
@@ -109,6 +111,79 @@ def fast_path_support(env: gym.Env) -> tuple[bool, str]:
     return True, f"mujoco.rollout with the return of {cls.__name__} recomputed from the states"
 
 
+@dataclass(frozen=True)
+class StepReward:
+    """The reward and termination of one control step of a supported env, vectorized over any leading axes.
+
+    Built from the unwrapped env's own settings (:meth:`from_env`); called with the torso ``x`` before the step,
+    ``qpos`` and ``qvel`` after it and the action as the env received it; returns ``(rewards, unhealthy)``
+    (``unhealthy`` is all False where the env does not terminate). The arithmetic is the env's, operation by
+    operation, so a reward is bitwise the one ``env.step`` returns.
+    """
+
+    kind: str
+    dt: float
+    forward_reward_weight: float
+    ctrl_cost_weight: float
+    healthy_reward: float = 0.0
+    terminate_when_unhealthy: bool = False
+    healthy_z_range: tuple[float, float] | None = None
+    healthy_angle_range: tuple[float, float] | None = None
+    healthy_state_range: tuple[float, float] | None = None
+
+    @classmethod
+    def from_env(cls, unwrapped: Any) -> StepReward:
+        kind = _env_kinds()[type(unwrapped)]
+        common = dict(kind=kind, dt=float(unwrapped.dt), forward_reward_weight=unwrapped._forward_reward_weight,
+                      ctrl_cost_weight=unwrapped._ctrl_cost_weight)
+        if kind == "half_cheetah":
+            return cls(**common)
+        return cls(
+            **common,
+            healthy_reward=unwrapped._healthy_reward,
+            terminate_when_unhealthy=bool(unwrapped._terminate_when_unhealthy),
+            healthy_z_range=unwrapped._healthy_z_range,
+            healthy_angle_range=unwrapped._healthy_angle_range,
+            healthy_state_range=getattr(unwrapped, "_healthy_state_range", None) if kind == "hopper" else None,
+        )
+
+    def __call__(self, x_before: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, env_actions: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        x_velocity = (qpos[..., 0] - x_before) / self.dt
+        forward_reward = self.forward_reward_weight * x_velocity
+        ctrl_cost = self.ctrl_cost_weight * np.sum(np.square(env_actions), axis=-1)
+        if self.kind == "half_cheetah":
+            return forward_reward - ctrl_cost, np.zeros(forward_reward.shape, dtype=bool)
+        z, angle = qpos[..., 1], qpos[..., 2]
+        (min_z, max_z), (min_a, max_a) = self.healthy_z_range, self.healthy_angle_range
+        healthy = (min_z < z) & (z < max_z) & (min_a < angle) & (angle < max_a)
+        if self.healthy_state_range is not None:
+            lo, hi = self.healthy_state_range
+            state = np.concatenate([qpos, qvel], axis=-1)[..., 2:]
+            healthy &= np.all((lo < state) & (state < hi), axis=-1)
+        rewards = (forward_reward + healthy * self.healthy_reward) - ctrl_cost
+        unhealthy = ~healthy if self.terminate_when_unhealthy else np.zeros(healthy.shape, dtype=bool)
+        return rewards, unhealthy
+
+
+def observations(unwrapped: Any, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+    """The env's ``_get_obs`` for rows of ``qpos``/``qvel``: positions without ``x`` (by default), velocities
+    clipped to [-10, 10] for Hopper and Walker2d."""
+    kind = _env_kinds()[type(unwrapped)]
+    position = qpos[..., 1:] if unwrapped._exclude_current_positions_from_observation else qpos
+    velocity = qvel if kind == "half_cheetah" else np.clip(qvel, -10, 10)
+    return np.concatenate((position, velocity), axis=-1)
+
+
+def _time_limit(env: gym.Env) -> int | None:
+    limit = None
+    for wrapper in _wrappers(env):
+        if isinstance(wrapper, gym.wrappers.TimeLimit):
+            m = int(wrapper._max_episode_steps)
+            limit = m if limit is None else min(limit, m)
+    return limit
+
+
 class MujocoFastRollout:
     """Batched open-loop rollouts of a supported MuJoCo v5 env through ``mujoco.rollout``.
 
@@ -165,25 +240,14 @@ class MujocoFastRollout:
         self._qvel = slice(self._qpos.stop, self._qpos.stop + self.model.nv)
         self.frame_skip = int(u.frame_skip)
         self.dt = u.dt
-        limit = None
-        for wrapper in _wrappers(env):
-            if isinstance(wrapper, gym.wrappers.TimeLimit):
-                m = int(wrapper._max_episode_steps)
-                limit = m if limit is None else min(limit, m)
+        limit = _time_limit(env)
         self.horizon_steps = int(horizon_steps) if limit is None else min(int(horizon_steps), limit)
         self.requested_horizon = int(horizon_steps)
         space = env.action_space
         self.action_low, self.action_high, self.action_dtype = space.low, space.high, space.dtype
         self.action_shape = tuple(space.shape)
         self.clip_actions = bool(clip_actions)
-        self.forward_reward_weight = u._forward_reward_weight
-        self.ctrl_cost_weight = u._ctrl_cost_weight
-        if self.kind in ("hopper", "walker2d"):
-            self.healthy_reward = u._healthy_reward
-            self.terminate_when_unhealthy = bool(u._terminate_when_unhealthy)
-            self.healthy_z_range = u._healthy_z_range
-            self.healthy_angle_range = u._healthy_angle_range
-            self.healthy_state_range = getattr(u, "_healthy_state_range", None) if self.kind == "hopper" else None
+        self.rewards = StepReward.from_env(u)
         self.nthread = nthread
         self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
         self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else 0)
@@ -225,22 +289,7 @@ class MujocoFastRollout:
         qpos = states[..., self._qpos]
         x_after = qpos[..., 0]
         x_before = np.concatenate([np.full((k, 1), self.initial_state[self._qpos][0]), x_after[:, :-1]], axis=1)
-        x_velocity = (x_after - x_before) / self.dt
-        forward_reward = self.forward_reward_weight * x_velocity
-        ctrl_cost = self.ctrl_cost_weight * np.sum(np.square(env_actions), axis=-1)
-        if self.kind == "half_cheetah":
-            rewards = forward_reward - ctrl_cost
-            unhealthy = np.zeros((k, h), dtype=bool)
-        else:
-            z, angle = qpos[..., 1], qpos[..., 2]
-            (min_z, max_z), (min_a, max_a) = self.healthy_z_range, self.healthy_angle_range
-            healthy = (min_z < z) & (z < max_z) & (min_a < angle) & (angle < max_a)
-            if self.healthy_state_range is not None:
-                lo, hi = self.healthy_state_range
-                state = np.concatenate([qpos, states[..., self._qvel]], axis=-1)[..., 2:]
-                healthy &= np.all((lo < state) & (state < hi), axis=-1)
-            rewards = (forward_reward + healthy * self.healthy_reward) - ctrl_cost
-            unhealthy = ~healthy if self.terminate_when_unhealthy else np.zeros((k, h), dtype=bool)
+        rewards, unhealthy = self.rewards(x_before, qpos, states[..., self._qvel], env_actions)
         terminated = unhealthy.any(axis=1)
         lengths = np.where(terminated, np.argmax(unhealthy, axis=1) + 1, h).astype(np.int64)
         alive = np.arange(h)[None, :] < lengths[:, None]
@@ -252,6 +301,147 @@ class MujocoFastRollout:
         if getattr(self, "_pool", None) is not None:
             self._pool.close()
             self._pool = None
+        if getattr(self, "env", None) is not None:
+            self.env.close()
+            self.env = None
+
+
+class MujocoClosedLoop:
+    """Closed-loop rollouts of a supported MuJoCo v5 env: a batched controller, the physics on threads.
+
+    The drop-in for :meth:`EnvPool.rollout <landscape_gym.rollout.EnvPool.rollout>` that the policy objective
+    uses on Hopper, Walker2d and HalfCheetah v5. Each episode's physics state is a row of ``mjSTATE_INTEGRATION``
+    (everything ``mj_step`` reads, the solver's ``qacc_warmstart`` included); per control step the controller
+    gets the observations of all rows, and every live row is loaded into one of ``threads`` ``MjData``, given
+    its control and stepped ``frame_skip`` times (``mj_step`` releases the GIL, so the threads run in parallel),
+    then its state is saved back. Observations, rewards and termination are recomputed from the states as the
+    env computes them (:func:`observations`, :class:`StepReward`); the results equal ``EnvPool.rollout`` to the
+    last bit of the physics (the test suite checks returns to 1e-9).
+
+    Why not ``mujoco.rollout`` per control step: it takes a warmstart as input but returns only
+    ``mjSTATE_FULLPHYSICS`` states, which exclude ``mjSTATE_WARMSTART``; a rollout cut at every control step would
+    restart the constraint solver from a different ``qacc_warmstart`` and drift from the env's trajectory.
+
+    Args:
+        make_env: zero-argument factory of the env (initial states are read after its ``reset(seed=...)``).
+        threads: physics threads (default: all cores; 1 steps on the calling thread).
+
+    Example:
+        >>> import numpy as np
+        >>> from landscape_gym.objectives.trajectory import EnvFactory
+        >>> loop = MujocoClosedLoop(EnvFactory("Hopper-v5", control_hz=20), threads=1)
+        >>> res = loop.rollout(2, lambda obs, t: np.zeros((2, 3)), max_steps=10, seed=0)
+        >>> res.lengths.tolist(), bool(res.returns[0] == res.returns[1])
+        ([10, 10], True)
+    """
+
+    def __init__(self, make_env: Callable[[], gym.Env], threads: int | None = None) -> None:
+        import mujoco
+
+        nthread = (os.cpu_count() or 1) if threads is None else int(threads)
+        if nthread < 1:
+            raise ValueError(f"`threads` should be >= 1. Received {threads}")
+        env = make_env()
+        ok, reason = fast_path_support(env)
+        if not ok:
+            env.close()
+            raise ValueError(f"The closed-loop MuJoCo path does not support this env: {reason}")
+        self.env = env
+        self.unwrapped = u = env.unwrapped
+        self.model = u.model
+        self.frame_skip = int(u.frame_skip)
+        self.time_limit = _time_limit(env)
+        self.rewards = StepReward.from_env(u)
+        space = env.action_space
+        self.action_shape, self.action_dtype = tuple(space.shape), space.dtype
+        self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self.state_size = mujoco.mj_stateSize(self.model, self._spec)
+        self.nthread = nthread
+        self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
+        self._threads: ThreadPoolExecutor | None = None
+        self._threads_pid = -1  # the process the thread pool belongs to (a forked child needs its own)
+
+    def _pool(self) -> ThreadPoolExecutor | None:
+        if self.nthread == 1:
+            return None
+        if self._threads is None or self._threads_pid != os.getpid():
+            self._threads = ThreadPoolExecutor(max_workers=self.nthread)
+            self._threads_pid = os.getpid()
+        return self._threads
+
+    def _initial(self, seed: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Integration state, observation, ``qpos`` and ``qvel`` after the env's ``reset(seed=seed)``."""
+        import mujoco
+
+        obs, _ = self.env.reset(seed=seed)
+        data = self.unwrapped.data
+        state = np.empty(self.state_size)
+        mujoco.mj_getState(self.model, data, state, self._spec)
+        return state, np.asarray(obs, dtype=np.float64).ravel(), np.array(data.qpos), np.array(data.qvel)
+
+    def _step_rows(self, rows: np.ndarray, states: np.ndarray, ctrl: np.ndarray, data: Any,
+                   qpos: np.ndarray, qvel: np.ndarray) -> None:
+        import mujoco
+
+        model, spec, fs = self.model, self._spec, self.frame_skip
+        for i in rows:
+            mujoco.mj_setState(model, data, states[i], spec)
+            data.ctrl[:] = ctrl[i]
+            mujoco.mj_step(model, data, nstep=fs)
+            mujoco.mj_getState(model, data, states[i], spec)
+            qpos[i] = data.qpos
+            qvel[i] = data.qvel
+
+    def rollout(self, k: int, act: Callable[[np.ndarray, int], np.ndarray], max_steps: int,
+                seed: int | Sequence[int] | None = 0) -> RolloutResult:
+        """Run K episodes side by side, as :meth:`EnvPool.rollout <landscape_gym.rollout.EnvPool.rollout>`."""
+        if int(k) < 1:
+            raise ValueError(f"`k` should be >= 1. Received {k}")
+        if int(max_steps) < 1:
+            raise ValueError(f"`max_steps` should be >= 1. Received {max_steps}")
+        k = int(k)
+        if seed is None or isinstance(seed, int | np.integer):
+            seeds = [seed] * k
+        else:
+            seeds = [None if s is None else int(s) for s in seed]
+            if len(seeds) != k:
+                raise ValueError(f"`seed` should be an int, None or a sequence of k={k} seeds. Received {len(seeds)}")
+        initial = {s: self._initial(s) for s in dict.fromkeys(seeds)}
+        states, obs, qpos, qvel = (np.stack([initial[s][j] for s in seeds]) for j in range(4))
+        u = self.unwrapped
+        horizon = int(max_steps) if self.time_limit is None else min(int(max_steps), self.time_limit)
+        returns = np.zeros(k)
+        lengths = np.zeros(k, dtype=np.int64)
+        terminated = np.zeros(k, dtype=bool)
+        alive = np.ones(k, dtype=bool)
+        for t in range(horizon):
+            actions = np.asarray(act(obs, t), dtype=np.float64).reshape(k, -1)
+            env_actions = actions.reshape(k, *self.action_shape).astype(self.action_dtype)  # what env.step gets
+            live = np.flatnonzero(alive)
+            x_before = qpos[live, 0].copy()
+            pool = self._pool()
+            if pool is None or live.size < 2:
+                self._step_rows(live, states, env_actions, self._datas[0], qpos, qvel)
+            else:
+                parts = np.array_split(live, min(self.nthread, live.size))
+                list(pool.map(self._step_rows, parts, [states] * len(parts), [env_actions] * len(parts),
+                                       self._datas[: len(parts)], [qpos] * len(parts), [qvel] * len(parts)))
+            rewards, unhealthy = self.rewards(x_before, qpos[live], qvel[live], env_actions[live])
+            returns[live] += rewards
+            lengths[live] += 1
+            obs[live] = observations(u, qpos[live], qvel[live])
+            terminated[live[unhealthy]] = True
+            alive[live[unhealthy]] = False
+            if not alive.any():
+                break
+        return RolloutResult(returns=returns, lengths=lengths, terminated=terminated)
+
+    def close(self) -> None:
+        """Stop the threads and close the env."""
+        if getattr(self, "_threads", None) is not None:
+            if self._threads_pid == os.getpid():
+                self._threads.shutdown()
+            self._threads = None
         if getattr(self, "env", None) is not None:
             self.env.close()
             self.env = None
