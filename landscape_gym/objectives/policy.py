@@ -41,6 +41,8 @@ SB3 and torch are imported inside the functions that need them, so ``import land
 from __future__ import annotations
 
 import copy
+import dataclasses
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -52,7 +54,7 @@ import numpy as np
 from landscape_gym.objectives.base import Objective
 from landscape_gym.rollout import EnvPool
 
-__all__ = ["SUPPORTED_ALGORITHMS", "SB3PolicyObjective", "actor_parameters", "make_env_factory"]
+__all__ = ["BACKENDS", "SUPPORTED_ALGORITHMS", "GymMake", "SB3PolicyObjective", "actor_parameters", "make_env_factory"]
 
 SUPPORTED_ALGORITHMS: tuple[str, ...] = ("PPO", "A2C", "SAC", "TD3", "DDPG", "TQC")
 """Algorithms whose actor this module reads (any ``ActorCriticPolicy`` or a policy with an MLP ``actor``)."""
@@ -62,6 +64,9 @@ _ELEMENTWISE = (
     "Tanh", "ReLU", "ReLU6", "LeakyReLU", "ELU", "SELU", "CELU", "GELU", "SiLU", "Mish", "Sigmoid", "Softplus",
     "Softsign", "Hardtanh", "Hardswish", "Hardsigmoid", "Tanhshrink", "Identity",
 )
+BACKENDS: tuple[str, ...] = ("auto", "generic", "mujoco")
+"""Rollout backends: the MuJoCo closed loop where supported, else the env pool (``"auto"``), or one of them."""
+
 _LOG_STD_MIN, _LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head (stable_baselines3.sac.policies)
 
 
@@ -69,13 +74,7 @@ def make_env_factory(eval_env: str | Callable[[], gym.Env], env_kwargs: dict[str
                      ) -> Callable[[], gym.Env]:
     """A zero-argument env factory from an env id (made with ``env_kwargs``) or a factory (returned as is)."""
     if isinstance(eval_env, str):
-        kwargs = dict(env_kwargs or {})
-
-        def factory() -> gym.Env:
-            return gym.make(eval_env, **kwargs)
-
-        factory.__qualname__ = f"make({eval_env!r})"
-        return factory
+        return GymMake(eval_env, dict(env_kwargs or {}))
     if isinstance(eval_env, gym.Env) or not callable(eval_env):
         raise TypeError(
             "`eval_env` should be an env id string or a zero-argument callable returning a gymnasium.Env (a fresh "
@@ -84,6 +83,17 @@ def make_env_factory(eval_env: str | Callable[[], gym.Env], env_kwargs: dict[str
     if env_kwargs:
         raise ValueError("`env_kwargs` is only used with an env id string for `eval_env`; put them in your factory")
     return eval_env
+
+
+@dataclass(frozen=True)
+class GymMake:
+    """A picklable zero-argument env factory: ``gym.make(env_id, **kwargs)``."""
+
+    env_id: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __call__(self) -> gym.Env:
+        return gym.make(self.env_id, **self.kwargs)
 
 
 @dataclass
@@ -102,6 +112,16 @@ class _Actor:
     log_std: Any = None  # ActorCriticPolicy Gaussian log_std Parameter
     log_std_head: Any = None  # SAC log_std Linear
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def frozen(self) -> _Actor:
+        """A copy holding detached clones of the tensors (picklable, independent of the model)."""
+        return dataclasses.replace(
+            self,
+            params=[p.detach().cpu().clone() for p in self.params],
+            layers=[tuple(layer) for layer in self.layers],
+            log_std=None if self.log_std is None else self.log_std.detach().cpu().clone(),
+            log_std_head=None if self.log_std_head is None else copy.deepcopy(self.log_std_head).cpu(),
+        )
 
 
 def _policy_of(model: Any) -> Any:
@@ -286,7 +306,22 @@ class SB3PolicyObjective(Objective):
         vec_normalize: ``"auto"`` (the model's ``VecNormalize``, if any, read at each :meth:`snapshot`), a
             ``VecNormalize`` whose statistics are copied, or ``None`` (no observation normalization).
         check_determinism: run the eval env twice from the same seed here and refuse one that does not repeat.
+        env_kwargs: ``gym.make`` arguments when ``eval_env`` is an env id.
         center: the slice center; default the actor's current parameters.
+        backend: how episodes are simulated: ``"generic"`` (an :class:`~landscape_gym.rollout.EnvPool` of env
+            copies), ``"mujoco"`` (:class:`~landscape_gym.objectives.mujoco_fast.MujocoClosedLoop`: physics on
+            ``threads`` threads, observations and rewards recomputed from the states, the same returns; Hopper,
+            Walker2d and HalfCheetah v5 only) or ``"auto"`` (``"mujoco"`` where supported, else ``"generic"``; the
+            reason is in ``backend_reason``).
+        threads: physics threads of the ``"mujoco"`` backend; default all cores in this process, and 1 in a copy
+            sent to a worker process (the ``"processes"`` and ``"ray"`` backends of
+            :func:`landscape_gym.landscape.evaluate` run one worker per core).
+
+    Pickling (the ``"processes"`` and ``"ray"`` execution backends send the objective to workers): the copy
+    keeps detached clones of the actor tensors, the frozen normalization statistics and the env factory (an
+    env id becomes a picklable :class:`GymMake`; a factory you give must itself be picklable, e.g.
+    :class:`~landscape_gym.objectives.trajectory.EnvFactory`), never the model; it can evaluate but not
+    :meth:`snapshot`.
 
     Attributes ``shapes`` and ``names`` describe the tensors of the vector; ``effective_episodes`` is the
     number of episodes actually simulated per point (1 when N identical episodes were detected);
@@ -316,7 +351,14 @@ class SB3PolicyObjective(Objective):
         check_determinism: bool = True,
         env_kwargs: dict[str, Any] | None = None,
         center: np.ndarray | None = None,
+        backend: str = "auto",
+        threads: int | None = None,
     ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"`backend` should be one of {BACKENDS}. Received {backend!r}")
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int | np.integer)
+                                    or threads < 1):
+            raise ValueError(f"`threads` should be None (all cores) or an int >= 1. Received {threads!r}")
         if isinstance(n_episodes, bool) or not isinstance(n_episodes, int | np.integer) or n_episodes < 1:
             raise ValueError(f"`n_episodes` should be an int >= 1. Received {n_episodes!r}")
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
@@ -373,6 +415,7 @@ class SB3PolicyObjective(Objective):
                 )
         first = [np.asarray(probe.reset(seed=self.seed + i)[0], dtype=np.float64).ravel()
                  for i in range(self.n_episodes)]
+        self.backend, self.backend_reason = self._select_backend(backend, probe)
         probe.close()
         identical = all(np.array_equal(first[0], o) for o in first[1:])
         self.effective_episodes = 1 if (identical and self.deterministic) else self.n_episodes
@@ -380,7 +423,11 @@ class SB3PolicyObjective(Objective):
         self._vec_normalize = vec_normalize
         self._obs_stats: tuple[np.ndarray, np.ndarray, float, float] | None = None
         self._read_normalization()
-        self._pool = EnvPool(self.make_env)
+        self.threads = None if threads is None else int(threads)
+        self._detached = False  # True in a worker's copy (physics on one thread by default)
+        self._owner_pid = os.getpid()
+        self._pool: EnvPool | None = None
+        self._fast: Any = None
         self.simulated_steps = 0
         self.last_eval_seconds = 0.0
         vec = _flatten(self._actor.params)
@@ -391,6 +438,43 @@ class SB3PolicyObjective(Objective):
             name=f"{self._actor.algorithm.lower()}-policy-{self.env_id}",
             label="mean return",
         )
+
+    @staticmethod
+    def _select_backend(requested: str, probe: gym.Env) -> tuple[str, str]:
+        if requested == "generic":
+            return "generic", "requested"
+        from landscape_gym.objectives.mujoco_fast import fast_path_support
+
+        ok, reason = fast_path_support(probe)
+        if ok:
+            return "mujoco", "closed loop: " + reason.replace("mujoco.rollout", "threaded mj_step")
+        if requested == "mujoco":
+            raise ValueError(f"`backend='mujoco'` is not available for this eval env: {reason}")
+        return "generic", reason
+
+    def _rollouts(self) -> Any:
+        """The engine with ``rollout(k, act, max_steps, seed)``: the env pool or the MuJoCo closed loop."""
+        if self._owner_pid != os.getpid():
+            # A forked worker (the "processes" backend forks on Linux, so the objective arrives unpickled):
+            # the parent's engines hold its threads; build this process's own, single-threaded by default.
+            self._owner_pid, self._detached, self._fast, self._pool = os.getpid(), True, None, None
+        if self.backend == "mujoco":
+            if self._fast is None:
+                from landscape_gym.objectives.mujoco_fast import MujocoClosedLoop
+
+                threads = self.threads if self.threads is not None else 1 if self._detached else os.cpu_count()
+                self._fast = MujocoClosedLoop(self.make_env, threads=threads)
+            return self._fast
+        if self._pool is None:
+            self._pool = EnvPool(self.make_env)
+        return self._pool
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A worker's copy: plain tensors and statistics, no model; env copies and threads are rebuilt there.
+        state = self.__dict__.copy()
+        state.update(_model=None, _vec_normalize=None, _actor=self._actor.frozen(), _pool=None, _fast=None,
+                     _detached=True, _frozen=True)
+        return state
 
     # -- the model side --------------------------------------------------------------------------------
     @property
@@ -417,6 +501,8 @@ class SB3PolicyObjective(Objective):
 
         Also refreshes the noise-scale parameters that stochastic evaluation holds fixed. Returns the center.
         """
+        if getattr(self, "_frozen", False):
+            raise RuntimeError("this is a pickled copy of the objective without the model; snapshot the original")
         self.center = self.parameters()
         self._read_normalization()
         return self.center.copy()
@@ -552,7 +638,7 @@ class SB3PolicyObjective(Objective):
                     return self._actions(weights, obs, k, noise)
 
                 seeds = [self.seed + i for _ in range(k) for i in range(n)]
-                result = self._pool.rollout(k * n, act, max_steps=self.max_steps, seed=seeds)
+                result = self._rollouts().rollout(k * n, act, max_steps=self.max_steps, seed=seeds)
         finally:
             torch.set_num_threads(threads)
         self.simulated_steps += result.steps
@@ -574,8 +660,14 @@ class SB3PolicyObjective(Objective):
             "obs_normalization": self._obs_stats is not None,
             "parameter_names": self.names,
             "parameter_shapes": [list(s) for s in self.shapes],
+            "backend": self.backend,
         }
 
     def close(self) -> None:
-        """Close the evaluation env copies."""
-        self._pool.close()
+        """Close the evaluation env copies and the physics threads."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+        if self._fast is not None:
+            self._fast.close()
+            self._fast = None
