@@ -4,13 +4,16 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: study test test-fast lint clean
+.PHONY: run study test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q torch==2.13.0
 	$(PY) -m pip install -q -e ".[dev,joblib,ray]"
 	touch $(STAMP)
+
+run: $(STAMP)  ## the main job: a short CMA-ES + PPO training run with landscapes in TensorBoard
+	$(VENV)/bin/landscape-gym -m experiment=quickstart
 
 study: $(STAMP)  ## the paper's pendulum study: figures + summary.json in outputs/pendulum_study
 	$(PY) scripts/pendulum_study.py --out outputs/pendulum_study
