@@ -34,6 +34,7 @@ Not supported (they take the generic path, the reason logged by the objective):
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -50,6 +51,7 @@ SUPPORTED_ENVS: tuple[str, ...] = ("Hopper-v5", "Walker2d-v5", "HalfCheetah-v5")
 
 # Rollouts are split over the batch so that the state buffer (K × H·frame_skip × nstate doubles) stays below this.
 _MAX_STATE_BYTES = 256 * 2**20
+_PARTS_PER_THREAD = 4  # rows of a closed-loop control step are split into this many parts per thread
 
 
 def _env_kinds() -> dict[type, str]:
@@ -357,7 +359,8 @@ class MujocoClosedLoop:
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self.state_size = mujoco.mj_stateSize(self.model, self._spec)
         self.nthread = nthread
-        self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
+        self._datas = [mujoco.MjData(self.model)]  # the calling thread's; pool threads make their own
+        self._local = threading.local()
         self._threads: ThreadPoolExecutor | None = None
         self._threads_pid = -1  # the process the thread pool belongs to (a forked child needs its own)
 
@@ -384,6 +387,10 @@ class MujocoClosedLoop:
         import mujoco
 
         model, spec, fs = self.model, self._spec, self.frame_skip
+        if data is None:  # a pool thread: its own MjData
+            data = getattr(self._local, "data", None)
+            if data is None:
+                data = self._local.data = mujoco.MjData(model)
         for i in rows:
             mujoco.mj_setState(model, data, states[i], spec)
             data.ctrl[:] = ctrl[i]
@@ -423,9 +430,11 @@ class MujocoClosedLoop:
             if pool is None or live.size < 2:
                 self._step_rows(live, states, env_actions, self._datas[0], qpos, qvel)
             else:
-                parts = np.array_split(live, min(self.nthread, live.size))
-                list(pool.map(self._step_rows, parts, [states] * len(parts), [env_actions] * len(parts),
-                                       self._datas[: len(parts)], [qpos] * len(parts), [qvel] * len(parts)))
+                # More parts than threads: a thread slowed by another job on its core takes fewer rows.
+                parts = np.array_split(live, min(_PARTS_PER_THREAD * self.nthread, live.size))
+                n = len(parts)
+                list(pool.map(self._step_rows, parts, [states] * n, [env_actions] * n, [None] * n, [qpos] * n,
+                              [qvel] * n))
             rewards, unhealthy = self.rewards(x_before, qpos[live], qvel[live], env_actions[live])
             returns[live] += rewards
             lengths[live] += 1
