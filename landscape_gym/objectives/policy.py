@@ -35,6 +35,14 @@ identical, so one is simulated (``effective_episodes == 1``). Stochastic evaluat
 from ``numpy.random.default_rng(noise_seed)``, the same sequence for every point. An episode stops at its
 first ``terminated`` or ``truncated`` or after ``max_steps``.
 
+Simulation (``backend``): an :class:`~landscape_gym.rollout.EnvPool` of env copies (any env), or, for
+Hopper-v5, Walker2d-v5 and HalfCheetah-v5 without reward-changing wrappers,
+:class:`~landscape_gym.objectives.mujoco_fast.MujocoClosedLoop`: the physics of every live episode on a pool of
+threads, observations, rewards and termination recomputed from the states (the same returns to the last bit
+of the physics). ``"auto"`` picks the closed loop where it applies. The objective pickles (detached actor
+tensors, frozen statistics, the env factory), so the ``"processes"`` and ``"ray"`` backends of
+:func:`landscape_gym.landscape.evaluate` run it in worker processes, each single-threaded.
+
 SB3 and torch are imported inside the functions that need them, so ``import landscape_gym`` stays light.
 """
 
