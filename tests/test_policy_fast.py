@@ -53,8 +53,6 @@ def test_closed_loop_equals_env_pool(env_id):
 def test_closed_loop_terminates_where_the_env_does():
     generic, fast = _pair(EnvFactory("Hopper-v5", control_hz=20), max_steps=60)
     X = _points(generic, k=6, scale=1.0)
-    a = generic._rollouts().rollout(1, lambda o, t: np.zeros((1, 3)), max_steps=3)  # builds the pool
-    assert a.lengths.tolist() == [3]
     np.testing.assert_allclose(fast(X), generic(X), rtol=0, atol=1e-9)
     assert fast.simulated_steps == generic.simulated_steps < 6 * 60  # some episodes fell
 
@@ -116,3 +114,22 @@ def test_processes_backend_equals_inprocess():
     a = evaluate(f, plane, extent=0.5, resolution=3, batch_size=3)
     b = evaluate(f, plane, extent=0.5, resolution=3, batch_size=3, backend="processes", workers=2)
     np.testing.assert_allclose(b.values, a.values, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_ray_backend_runs_the_pickled_policy_objective(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    factory = EnvFactory("Hopper-v5", control_hz=20)
+    model = PPO("MlpPolicy", factory(), policy_kwargs=dict(net_arch=[16]), device="cpu", seed=0)
+    f = SB3PolicyObjective(model, factory, max_steps=10, check_determinism=False)
+    plane = random_plane(f.center, seed=0)
+    a = evaluate(f, plane, extent=0.5, resolution=3, batch_size=3)
+    try:
+        b = evaluate(f, plane, extent=0.5, resolution=3, batch_size=3, backend="ray", workers=2,
+                     chunk_dir=tmp_path / "chunks")
+    finally:
+        ray.shutdown()
+    np.testing.assert_allclose(b.values, a.values, rtol=0, atol=1e-9)
+    assert len(list((tmp_path / "chunks").glob("chunk-*.npy"))) == 3

@@ -1,0 +1,20 @@
+"""The landscape benchmark runs end to end at a tiny size and prints its table and target lines."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench_landscape.py"
+
+
+@pytest.mark.slow
+def test_bench_landscape_smoke():
+    args = ["--grid", "2", "--horizon", "5", "--naive-grid", "2", "--naive-episodes", "1", "--repeats", "1"]
+    out = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=600, check=True)
+    for line in ("(a) naive", "(b) policy, closed loop", "(c) trajectory", "(d) mj_step loop", "(e) pendulum",
+                 "target (b) per step", "effective episodes per point of (b): 1 of 10"):
+        assert line in out.stdout, out.stdout
