@@ -41,6 +41,19 @@ chunks over single-threaded workers. ``mujoco.rollout`` cannot carry the closed 
 ``mjSTATE_FULLPHYSICS`` states, which exclude ``mjSTATE_WARMSTART``, so cutting it at every control step would
 restart the solver from another warmstart and drift from the env.
 
+Measured on the 2-core reference machine with the defaults (load average 1.3-2.7 from other jobs; earlier runs
+under heavier load gave (b) 0.78-0.85 x (d) and 18-32 x (a) without termination savings; docs/performance.md)::
+
+    method                                       steps/s  vs (d)  paper scale paper, term.  vs (a)
+    (a) naive: load + evaluate_policy                603    0.28       18.4 h       18.4 h     1.0
+    (b) policy, EnvPool, 1 process                   927    0.43        1.2 h      2.9 min   381.9
+    (b) policy, closed loop, 2 threads             2,023    0.94     32.9 min      1.3 min   833.2
+    (b) policy, processes x2 (end to end)          2,246    1.04     29.7 min      1.2 min   924.7
+    (c) trajectory fast path, 2 threads            2,411    1.12        4.6 h        4.6 h     4.0
+    (d) mj_step loop, 1 core                       1,269    0.59        8.8 h        8.8 h     2.1
+    (d) mj_step loop, 2 threads                    2,160    1.00        5.1 h        5.1 h     3.6
+    (e) pendulum 100x100, T=200, really run    19,122,309               0.10 s
+
 Usage: ``python scripts/bench_landscape.py`` (3-5 minutes on 2 cores), ``--full`` for a real paper-scale (b).
 """
 
