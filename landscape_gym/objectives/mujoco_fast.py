@@ -51,6 +51,7 @@ SUPPORTED_ENVS: tuple[str, ...] = ("Hopper-v5", "Walker2d-v5", "HalfCheetah-v5")
 
 # Rollouts are split over the batch so that the state buffer (K × H·frame_skip × nstate doubles) stays below this.
 _MAX_STATE_BYTES = 256 * 2**20
+_FORKED_POOLS: list[Any] = []  # thread pools inherited through fork, never destroyed in the child
 _PARTS_PER_THREAD = 4  # rows of a closed-loop control step are split into this many parts per thread
 
 
@@ -253,6 +254,17 @@ class MujocoFastRollout:
         self.nthread = nthread
         self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
         self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else 0)
+        self._pool_pid = os.getpid()  # a forked child (the "processes" backend on Linux) needs its own threads
+
+    def _rollout_pool(self) -> Any:
+        if self._pool_pid != os.getpid():
+            from mujoco import rollout as mj_rollout
+
+            # The parent's pool is kept alive: destroying it here would wait for threads this process lacks.
+            _FORKED_POOLS.append(self._pool)
+            self._pool = mj_rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
+            self._pool_pid = os.getpid()
+        return self._pool
 
     def _physics(self, ctrl: np.ndarray) -> np.ndarray:
         """States at the control-step boundaries, ``(K, H, nstate)``, for per-control-step ``ctrl`` ``(K, H, nu)``."""
@@ -264,7 +276,7 @@ class MujocoFastRollout:
         out = np.empty((k, h, self.initial_state.size))
         for start in range(0, k, rows):
             block = substeps[start : start + rows]
-            states, _ = self._pool.rollout(
+            states, _ = self._rollout_pool().rollout(
                 self.model,
                 self._datas,
                 self.initial_state[None],
@@ -301,7 +313,8 @@ class MujocoFastRollout:
     def close(self) -> None:
         """Stop the thread pool and close the env."""
         if getattr(self, "_pool", None) is not None:
-            self._pool.close()
+            if self._pool_pid == os.getpid():  # the threads of a parent's pool are not this process's to stop
+                self._pool.close()
             self._pool = None
         if getattr(self, "env", None) is not None:
             self.env.close()
