@@ -33,7 +33,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BACKENDS", "pin_threads", "run_chunks", "torch_threads"]
+__all__ = ["BACKENDS", "default_threads", "in_worker", "pin_threads", "run_chunks", "torch_threads"]
+
+_WORKER_ENV = "LANDSCAPE_GYM_WORKER"
 
 BACKENDS: tuple[str, ...] = ("inprocess", "processes", "ray")
 
@@ -83,7 +85,21 @@ def torch_threads(n: int = 1) -> Iterator[None]:
             torch.set_num_threads(previous)
 
 
+def in_worker() -> bool:
+    """Whether this process is a worker of :func:`run_chunks` (a process pool or a Ray task)."""
+    return os.environ.get(_WORKER_ENV) == str(os.getpid())
+
+
+def default_threads() -> int:
+    """Physics threads an objective should use when none are given: all cores, or 1 inside a worker.
+
+    Workers already use every core between them; threads inside each would oversubscribe the machine.
+    """
+    return 1 if in_worker() else (os.cpu_count() or 1)
+
+
 def _worker_init() -> None:
+    os.environ[_WORKER_ENV] = str(os.getpid())
     pin_threads(1)
 
 
@@ -142,7 +158,7 @@ def run_chunks(
 
 
 def _ray_eval(objective: Any, index: int, points: np.ndarray) -> tuple[int, np.ndarray]:
-    pin_threads(1)
+    _worker_init()
     return index, np.asarray(objective(points), dtype=np.float64)
 
 

@@ -31,7 +31,13 @@ load included), so physics dominates every method; the fast path's time is insid
 repeating the controls to substeps and the vectorized return (a few % of it; the "% inside" line is noisy under
 load). The state buffer (K x H*frame_skip x 13 doubles) written for every substep is negligible against a step.
 The generic path adds Python per env step (wrapper stack, observation building), which matters more on a fast CPU.
-With termination on, the generic path stops early while the fast path simulates the whole horizon.
+With termination on, the generic path stops early while ``mujoco.rollout`` simulates the whole horizon; the
+second table (Hopper and Walker2d only) times that case, with the closed loop that the ``mujoco`` backend uses
+for envs that terminate. Quiet-machine run (``--horizon 100 --k 64``, mean episode length 3.9 of 100 steps)::
+
+    generic (EnvPool)                   0.226 s per batch   1.00x
+    mujoco.rollout, 2 threads           2.895 s per batch   0.08x
+    closed loop, 2 threads              0.114 s per batch   1.98x
 """
 
 from __future__ import annotations
@@ -131,7 +137,38 @@ def main(argv: list[str] | None = None) -> int:
     print(f"fast path, {args.threads} threads: {100 * t_phys / total:.0f}% of its time inside mujoco.rollout")
     target = (steps / total) / limitn
     print(f"target fast / multi-threaded physics limit >= 0.8: {target:.2f} {'met' if target >= 0.8 else 'NOT met'}")
+    if env_kwargs:
+        with_termination(args, X)
     return 0
+
+
+def with_termination(args: argparse.Namespace, X: np.ndarray) -> None:
+    """The env's own termination on: seconds per batch of the generic path and both MuJoCo engines.
+
+    ``mujoco.rollout`` simulates every sequence to the horizon; the closed loop (what the ``mujoco`` backend
+    uses for envs that terminate) stops a sequence at its termination, as the generic path does.
+    """
+    from landscape_gym.objectives.mujoco_fast import MujocoFastRollout
+    from landscape_gym.objectives.trajectory import TrajectoryObjective
+
+    common = {"horizon_steps": args.horizon, "control_hz": args.control_hz}
+    generic = TrajectoryObjective(args.env, backend="generic", **common)
+    closed = TrajectoryObjective(args.env, backend="mujoco", threads=args.threads, **common)
+    open_loop = MujocoFastRollout(generic.make_env, args.horizon, threads=args.threads)
+    seqs = generic.actions(X)
+    np.testing.assert_allclose(closed(X), generic(X), atol=1e-9)
+    np.testing.assert_allclose(open_loop.rollout(seqs).returns, generic(X), atol=1e-9)
+    mean_len = float(generic.rollout(X).lengths.mean())
+    timings = {
+        "generic (EnvPool)": best_time(lambda: generic(X), args.repeats),
+        f"mujoco.rollout, {args.threads} threads": best_time(lambda: open_loop.rollout(seqs), args.repeats),
+        f"closed loop, {args.threads} threads": best_time(lambda: closed(X), args.repeats),
+    }
+    print(f"\nwith the env's termination: mean episode length {mean_len:.1f} of {args.horizon} steps")
+    print(f"{'method':<28} {'s per batch':>12} {'vs generic':>11}")
+    for name, t in timings.items():
+        print(f"{name:<28} {t:>12.3f} {timings['generic (EnvPool)'] / t:>10.2f}x")
+    open_loop.close()
 
 
 if __name__ == "__main__":

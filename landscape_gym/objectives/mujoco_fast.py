@@ -43,6 +43,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from landscape_gym.execution import default_threads
 from landscape_gym.rollout import RolloutResult
 
 __all__ = ["SUPPORTED_ENVS", "MujocoClosedLoop", "MujocoFastRollout", "StepReward", "fast_path_support", "observations"]
@@ -193,7 +194,8 @@ class MujocoFastRollout:
     Args:
         make_env: zero-argument factory of the env (its initial state is read after ``reset(seed=seed)``).
         horizon_steps: control steps ``H`` per sequence.
-        threads: threads of the persistent pool (default: all cores; 1 runs on the calling thread).
+        threads: threads of the persistent pool (default: all cores, 1 inside a worker process; 1 runs on the
+            calling thread).
         seed: the reset seed.
         clip_actions: clip actions to the action space first (as ``EnvPool.rollout(clip_actions=True)``).
 
@@ -219,7 +221,7 @@ class MujocoFastRollout:
 
         if isinstance(horizon_steps, bool) or not isinstance(horizon_steps, int | np.integer) or horizon_steps < 1:
             raise ValueError(f"`horizon_steps` should be an integer >= 1. Received {horizon_steps!r}")
-        nthread = (os.cpu_count() or 1) if threads is None else int(threads)
+        nthread = default_threads() if threads is None else int(threads)
         if nthread < 1:
             raise ValueError(f"`threads` should be >= 1. Received {threads}")
         env = make_env()
@@ -339,7 +341,7 @@ class MujocoClosedLoop:
 
     Args:
         make_env: zero-argument factory of the env (initial states are read after its ``reset(seed=...)``).
-        threads: physics threads (default: all cores; 1 steps on the calling thread).
+        threads: physics threads (default: all cores, 1 inside a worker process; 1 steps on the calling thread).
 
     Example:
         >>> import numpy as np
@@ -353,7 +355,7 @@ class MujocoClosedLoop:
     def __init__(self, make_env: Callable[[], gym.Env], threads: int | None = None) -> None:
         import mujoco
 
-        nthread = (os.cpu_count() or 1) if threads is None else int(threads)
+        nthread = default_threads() if threads is None else int(threads)
         if nthread < 1:
             raise ValueError(f"`threads` should be >= 1. Received {threads}")
         env = make_env()

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -343,6 +344,7 @@ class TrajectoryObjective(Objective):
         self.parameterization = parameterization
         self.action_shape = tuple(space.shape)
         self.action_dim = int(np.prod(space.shape))
+        self.action_low, self.action_high = np.asarray(space.low), np.asarray(space.high)
         self.n_knots = None if n_knots is None else int(n_knots)
         if spline:
             if isinstance(n_knots, bool) or not isinstance(n_knots, int | np.integer):
@@ -370,6 +372,7 @@ class TrajectoryObjective(Objective):
 
         self._pool: EnvPool | None = None
         self._fast: Any = None
+        self._fast_pid = os.getpid()
         self.backend, self.backend_reason = self._select_backend(backend)
 
     # -- backend -------------------------------------------------------------------------------------------
@@ -391,12 +394,31 @@ class TrajectoryObjective(Objective):
         return "generic", reason
 
     def _fast_rollout(self) -> Any:
-        if self._fast is None:
-            from landscape_gym.objectives.mujoco_fast import MujocoFastRollout
+        """The MuJoCo engine: ``mujoco.rollout`` over whole sequences, or the closed loop for envs that terminate.
 
-            self._fast = MujocoFastRollout(
-                self.make_env, self.horizon_steps, threads=self.threads, seed=self.seed, clip_actions=self.clip_actions
-            )
+        ``mujoco.rollout`` always simulates the full horizon; on Hopper and Walker2d most random sequences fall
+        within a few steps, and the closed loop (:class:`~landscape_gym.objectives.mujoco_fast.MujocoClosedLoop`)
+        stops stepping a sequence at its termination. Both equal the env to the last bit of the physics.
+        """
+        if self._fast is not None and self._fast_pid != os.getpid():
+            # A forked worker got the parent's engine, whose threads do not exist here: build its own.
+            self._fast, self._fast_pid = None, os.getpid()
+        if self._fast is None:
+            from landscape_gym.objectives.mujoco_fast import MujocoClosedLoop, MujocoFastRollout, StepReward
+
+            probe = self.make_env()
+            try:
+                terminates = StepReward.from_env(probe.unwrapped).terminate_when_unhealthy
+            finally:
+                probe.close()
+            if terminates:
+                self._fast = MujocoClosedLoop(self.make_env, threads=self.threads)
+            else:
+                self._fast = MujocoFastRollout(
+                    self.make_env, self.horizon_steps, threads=self.threads, seed=self.seed,
+                    clip_actions=self.clip_actions,
+                )
+            self._fast_pid = os.getpid()
         return self._fast
 
     # -- evaluation ----------------------------------------------------------------------------------------
@@ -413,7 +435,14 @@ class TrajectoryObjective(Objective):
         """Returns, lengths and termination flags of the ``K`` sequences of ``X`` (counted in ``simulated_steps``)."""
         seqs = self.actions(X)
         if self.backend == "mujoco":
-            result = self._fast_rollout().rollout(seqs)
+            engine = self._fast_rollout()
+            if hasattr(engine, "horizon_steps"):  # mujoco.rollout over the whole sequences
+                result = engine.rollout(seqs)
+            else:  # the closed loop, fed the open-loop actions
+                if self.clip_actions:
+                    seqs = np.clip(seqs, self.action_low, self.action_high)
+                result = engine.rollout(seqs.shape[0], lambda obs, t: seqs[:, t, :], max_steps=self.horizon_steps,
+                                        seed=self.seed)
         else:
             if self._pool is None:
                 self._pool = EnvPool(self.make_env)
