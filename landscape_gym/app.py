@@ -277,9 +277,11 @@ def train_cmaes(cfg: Config, make: EnvBuilder, horizon: int | None, run_dir: Pat
     )
     popsize = algo.popsize or 4 + int(3 * math.log(objective.dim))
     if popsize * horizon > cfg.total_timesteps:
-        log.warning("total_timesteps=%d is less than one CMA-ES generation of full-length episodes (popsize %d x %d "
-                    "steps): the run stops before its first generation unless episodes terminate early",
-                    cfg.total_timesteps, popsize, horizon)
+        raise ValueError(
+            f"`total_timesteps`={cfg.total_timesteps} is less than one CMA-ES generation of full-length episodes "
+            f"(`algo.popsize`={popsize} x {horizon} steps = {popsize * horizon}); raise it (or `budgets.cmaes`) "
+            "or lower `algo.popsize`"
+        )
     writer = LandscapeTensorBoardWriter(run_dir / "tb" / f"{algo.name}_1")
     hook = CMAESLandscapeHook(
         writer=writer, every_generations=1,  # called only when due, below: the same cadence in steps as SB3's

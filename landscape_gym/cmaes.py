@@ -257,6 +257,13 @@ def run_cmaes(
     popsize = int(popsize)
     if max_evaluations is not None and max_evaluations < popsize:
         raise ValueError(f"`max_evaluations`={max_evaluations} is smaller than one generation (`popsize`={popsize})")
+    horizon = getattr(objective, "horizon_steps", None)
+    if max_simulated_steps is not None and horizon and max_simulated_steps < popsize * int(horizon):
+        raise ValueError(
+            f"`max_simulated_steps`={max_simulated_steps} is smaller than one generation of full-length episodes "
+            f"(`popsize`={popsize} x {int(horizon)} steps = {popsize * int(horizon)}): no generation could run. "
+            "Raise the budget or lower `popsize`"
+        )
     x0 = objective.center.copy() if x0 is None else np.asarray(x0, dtype=np.float64).copy()
     if x0.shape != (d,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"`x0` should be a finite vector of shape ({d},). Received shape {x0.shape}")

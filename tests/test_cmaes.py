@@ -165,3 +165,16 @@ def test_fig11_script_smoke(tmp_path):
     assert set(data["results"]) == {f"{k}/{a}/T5" for k in ("cost", "reward") for a in ("torque", "target_angle")}
     assert len(data["results"]["cost/torque/T5"]["mean_distance"]) == 3
     assert (out / "fig11.png").stat().st_size > 10_000
+
+
+def test_a_step_budget_below_one_generation_is_refused():
+    from landscape_gym.cmaes import run_cmaes
+    from landscape_gym.objectives.pendulum import PendulumTrajectory
+
+    class Counting(PendulumTrajectory):
+        simulated_steps = 0
+
+    f = Counting(20)  # horizon_steps is what the driver reads for the bound
+    f.horizon_steps = 20
+    with pytest.raises(ValueError, match="smaller than one generation"):
+        run_cmaes(f, sigma0=0.1, popsize=10, max_simulated_steps=150, progress=False)

@@ -11,6 +11,7 @@ defaults:
 
 total_timesteps: 10000
 budgets:
+  cmaes: 12000  # one generation of 20 s HalfCheetah episodes is 27 candidates x 400 steps = 10,800
   ppo: 4096  # 2 PPO updates of SB3's n_steps=2048
   sac: 1500  # one gradient step per env step: the costliest step of the three here
 landscape:
