@@ -18,14 +18,6 @@ from landscape_gym.objectives.policy import GymMake, SB3PolicyObjective
 from landscape_gym.objectives.trajectory import EnvFactory
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _pair(env, n_episodes=1, max_steps=40, deterministic=True, **kwargs):
     """The same objective on both backends, for a PPO model with the default net_arch."""
     probe = env()

@@ -21,13 +21,6 @@ from landscape_gym.wrappers import DeterministicReset
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
 
 def _load(objective: SB3PolicyObjective, x: np.ndarray) -> None:
     """Write a flat vector into the model's actor (the slow reference path the objective avoids)."""

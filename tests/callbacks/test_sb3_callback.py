@@ -25,14 +25,6 @@ from landscape_gym.landscape import load_landscape
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    # torch's default thread count made PPO training 8x slower on the project's 2-core machines.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
 
 def _events(run_dir: Path) -> EventAccumulator:
     acc = EventAccumulator(str(run_dir), size_guidance={SCALARS: 0, IMAGES: 0, TENSORS: 0})
