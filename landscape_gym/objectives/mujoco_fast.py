@@ -179,6 +179,19 @@ def observations(unwrapped: Any, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarr
     return np.concatenate((position, velocity), axis=-1)
 
 
+def _supported_env(make_env: Callable[[], gym.Env], threads: int | None, engine: str) -> tuple[gym.Env, int]:
+    """A fresh env from ``make_env`` that the MuJoCo engines support, and the thread count to use."""
+    nthread = default_threads() if threads is None else int(threads)
+    if nthread < 1:
+        raise ValueError(f"`threads` should be >= 1. Received {threads}")
+    env = make_env()
+    ok, reason = fast_path_support(env)
+    if not ok:
+        env.close()
+        raise ValueError(f"The {engine} does not support this env: {reason}")
+    return env, nthread
+
+
 def _time_limit(env: gym.Env) -> int | None:
     limit = None
     for wrapper in _wrappers(env):
@@ -221,14 +234,7 @@ class MujocoFastRollout:
 
         if isinstance(horizon_steps, bool) or not isinstance(horizon_steps, int | np.integer) or horizon_steps < 1:
             raise ValueError(f"`horizon_steps` should be an integer >= 1. Received {horizon_steps!r}")
-        nthread = default_threads() if threads is None else int(threads)
-        if nthread < 1:
-            raise ValueError(f"`threads` should be >= 1. Received {threads}")
-        env = make_env()
-        ok, reason = fast_path_support(env)
-        if not ok:
-            env.close()
-            raise ValueError(f"The mujoco.rollout path does not support this env: {reason}")
+        env, nthread = _supported_env(make_env, threads, "mujoco.rollout path")
         self.env = env
         u = env.unwrapped
         self.kind = _env_kinds()[type(u)]
@@ -355,14 +361,7 @@ class MujocoClosedLoop:
     def __init__(self, make_env: Callable[[], gym.Env], threads: int | None = None) -> None:
         import mujoco
 
-        nthread = default_threads() if threads is None else int(threads)
-        if nthread < 1:
-            raise ValueError(f"`threads` should be >= 1. Received {threads}")
-        env = make_env()
-        ok, reason = fast_path_support(env)
-        if not ok:
-            env.close()
-            raise ValueError(f"The closed-loop MuJoCo path does not support this env: {reason}")
+        env, nthread = _supported_env(make_env, threads, "closed-loop MuJoCo path")
         self.env = env
         self.unwrapped = u = env.unwrapped
         self.model = u.model
