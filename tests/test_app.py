@@ -96,14 +96,8 @@ def test_a_wrong_value_fails_with_a_message_naming_the_key(tmp_path):
 
 
 @pytest.mark.slow
-def test_configs_ship_in_the_wheel(tmp_path):
-    wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
-                   check=True, capture_output=True, text=True)
-    (wheel,) = wheels.glob("landscape_gym-*.whl")
-    site = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
-                   check=True, capture_output=True, text=True)
+def test_configs_ship_in_the_wheel(tmp_path, wheel_site):
+    site = wheel_site
     env = {**os.environ, "PYTHONPATH": str(site)}
     out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "experiment=mujoco_study", "--cfg", "job"],
                          cwd=tmp_path, env=env, capture_output=True, text=True, check=True)

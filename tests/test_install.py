@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
 PROBE = "import landscape_gym, landscape_gym.callbacks as c; print(landscape_gym.__file__); print(c.__file__)"
 
 
@@ -21,14 +20,8 @@ def test_editable_or_source_install_imports_callbacks():
 
 
 @pytest.mark.slow
-def test_wheel_install_imports_callbacks(tmp_path):
-    wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
-                   check=True, capture_output=True, text=True)
-    (wheel,) = wheels.glob("landscape_gym-*.whl")
-    site = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
-                   check=True, capture_output=True, text=True)
+def test_wheel_install_imports_callbacks(tmp_path, wheel_site):
+    site = wheel_site
     env = {**os.environ, "PYTHONPATH": str(site)}
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, cwd=tmp_path,
                          env=env)
