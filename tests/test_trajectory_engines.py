@@ -32,3 +32,27 @@ def test_closed_loop_respects_clipping():
     X = np.full((2, fast.dim), 5.0)  # far outside [-1, 1]
     X[1] *= -1
     np.testing.assert_allclose(fast(X), generic(X), rtol=0, atol=1e-9)
+
+
+class _EngineThreads:
+    """Evaluates the objective, then reports its engine's thread count (run inside worker processes)."""
+
+    def __init__(self, objective):
+        self.objective = objective
+
+    def __call__(self, X):
+        self.objective(X)
+        return np.full(len(X), float(self.objective._fast_rollout().nthread))
+
+
+@pytest.mark.parametrize("env_id", ["Hopper-v5", "HalfCheetah-v5"])
+def test_forked_workers_use_one_physics_thread_each(env_id):
+    from landscape_gym.execution import run_chunks
+
+    f = TrajectoryObjective(env_id, horizon_steps=5, control_hz=20, backend="mujoco")
+    X = np.zeros((2, f.dim))
+    f(X)  # the parent builds its engine (all cores) before the workers fork
+    seen = {}
+    run_chunks(_EngineThreads(f), [(0, X), (1, X)], lambda i, v: seen.setdefault(i, v), backend="processes",
+               workers=2)
+    assert all((v == 1.0).all() for v in seen.values())

@@ -260,6 +260,7 @@ class MujocoFastRollout:
         self.clip_actions = bool(clip_actions)
         self.rewards = StepReward.from_env(u)
         self.nthread = nthread
+        self._threads_given = threads is not None
         self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
         self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else 0)
         self._pool_pid = os.getpid()  # a forked child (the "processes" backend on Linux) needs its own threads
@@ -270,6 +271,9 @@ class MujocoFastRollout:
 
             # The parent's pool is kept alive: destroying it here would wait for threads this process lacks.
             _FORKED_POOLS.append(self._pool)
+            if not self._threads_given:  # a worker process: the workers share the cores
+                self.nthread = default_threads()
+                self._datas = self._datas[: self.nthread]
             self._pool = mj_rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
             self._pool_pid = os.getpid()
         return self._pool
@@ -373,12 +377,18 @@ class MujocoClosedLoop:
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self.state_size = mujoco.mj_stateSize(self.model, self._spec)
         self.nthread = nthread
+        self._threads_given = threads is not None
+        self._owner_pid = os.getpid()  # a forked worker process rechooses its thread count
         self._datas = [mujoco.MjData(self.model)]  # the calling thread's; pool threads make their own
         self._local = threading.local()
         self._threads: ThreadPoolExecutor | None = None
         self._threads_pid = -1  # the process the thread pool belongs to (a forked child needs its own)
 
     def _pool(self) -> ThreadPoolExecutor | None:
+        if self._owner_pid != os.getpid():
+            self._owner_pid = os.getpid()
+            if not self._threads_given:
+                self.nthread = default_threads()  # a forked worker process: the workers share the cores
         if self.nthread == 1:
             return None
         if self._threads is None or self._threads_pid != os.getpid():

@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -432,8 +431,6 @@ class SB3PolicyObjective(Objective):
         self._obs_stats: tuple[np.ndarray, np.ndarray, float, float] | None = None
         self._read_normalization()
         self.threads = None if threads is None else int(threads)
-        self._detached = False  # True in a worker's copy (physics on one thread by default)
-        self._owner_pid = os.getpid()
         self._pool: EnvPool | None = None
         self._fast: Any = None
         self.simulated_steps = 0
@@ -462,16 +459,13 @@ class SB3PolicyObjective(Objective):
 
     def _rollouts(self) -> Any:
         """The engine with ``rollout(k, act, max_steps, seed)``: the env pool or the MuJoCo closed loop."""
-        if self._owner_pid != os.getpid():
-            # A forked worker (the "processes" backend forks on Linux, so the objective arrives unpickled):
-            # the parent's engines hold its threads; build this process's own, single-threaded by default.
-            self._owner_pid, self._detached, self._fast, self._pool = os.getpid(), True, None, None
+        # A forked worker (the "processes" backend forks on Linux) inherits these engines unpickled: the closed
+        # loop rebuilds its threads there itself, one physics thread per worker unless `threads` was given.
         if self.backend == "mujoco":
             if self._fast is None:
                 from landscape_gym.objectives.mujoco_fast import MujocoClosedLoop
 
-                threads = self.threads if self.threads is not None else 1 if self._detached else os.cpu_count()
-                self._fast = MujocoClosedLoop(self.make_env, threads=threads)
+                self._fast = MujocoClosedLoop(self.make_env, threads=self.threads)
             return self._fast
         if self._pool is None:
             self._pool = EnvPool(self.make_env)
@@ -481,7 +475,7 @@ class SB3PolicyObjective(Objective):
         # A worker's copy: plain tensors and statistics, no model; env copies and threads are rebuilt there.
         state = self.__dict__.copy()
         state.update(_model=None, _vec_normalize=None, _actor=self._actor.frozen(), _pool=None, _fast=None,
-                     _detached=True, _frozen=True)
+                     _frozen=True)
         return state
 
     # -- the model side --------------------------------------------------------------------------------

@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -372,7 +371,6 @@ class TrajectoryObjective(Objective):
 
         self._pool: EnvPool | None = None
         self._fast: Any = None
-        self._fast_pid = os.getpid()
         self.backend, self.backend_reason = self._select_backend(backend)
 
     # -- backend -------------------------------------------------------------------------------------------
@@ -400,9 +398,7 @@ class TrajectoryObjective(Objective):
         within a few steps, and the closed loop (:class:`~landscape_gym.objectives.mujoco_fast.MujocoClosedLoop`)
         stops stepping a sequence at its termination. Both equal the env to the last bit of the physics.
         """
-        if self._fast is not None and self._fast_pid != os.getpid():
-            # A forked worker got the parent's engine, whose threads do not exist here: build its own.
-            self._fast, self._fast_pid = None, os.getpid()
+        # A forked worker inherits the engine unpickled; the engines rebuild their threads there themselves.
         if self._fast is None:
             from landscape_gym.objectives.mujoco_fast import MujocoClosedLoop, MujocoFastRollout, StepReward
 
@@ -418,7 +414,6 @@ class TrajectoryObjective(Objective):
                     self.make_env, self.horizon_steps, threads=self.threads, seed=self.seed,
                     clip_actions=self.clip_actions,
                 )
-            self._fast_pid = os.getpid()
         return self._fast
 
     # -- evaluation ----------------------------------------------------------------------------------------
