@@ -107,11 +107,11 @@ nav:
       - API:
           - api/index.md
           - Objectives: api/objectives.md
-          - Planes and landscapes: api/landscape.md
+          - The grid: api/landscape.md
           - Analysis: api/analysis.md
           - Plotting: api/plotting.md
           - CMA-ES: api/cmaes.md
           - Callbacks: api/callbacks.md
           - Environments and wrappers: api/environments.md
           - Runs, reports, lines: api/runs.md
-          - Validation and threads: api/foundations.md
+          - Shared helpers: api/foundations.md

@@ -14,8 +14,8 @@
   process is :mod:`.background`, the queue around it :mod:`.runner`.
 * :func:`load_snapshot_document` - a snapshot folder's ``snapshot.json`` (:mod:`.snapshot`).
 
-All of them take their slices through :func:`landscape_gym.slicing.take_slice` and time them with
-:class:`landscape_gym.triggers.EveryN`. ``LandscapeCallback`` is imported on first use, so the CMA-ES hook does
+All of them take their slices through :func:`landscape_gym.grid.slicing.take_slice` and time them with
+:class:`landscape_gym.common.triggers.EveryN`. ``LandscapeCallback`` is imported on first use, so the CMA-ES hook does
 not need Stable-Baselines3.
 
 This folder is the package ``landscape_gym.callbacks`` (the ``package-dir`` mapping of ``pyproject.toml``);

@@ -21,7 +21,7 @@ re-runs the parent's ``__main__`` module in the child, so a training script with
 ``cloudpickle`` (which Gymnasium and SB3 already depend on), which carries lambdas and functions of ``__main__``
 by value, and the messages travel over a ``socket.socketpair`` wrapped in ``multiprocessing.connection
 .Connection`` (length-prefixed pickles, the object ``multiprocessing.Pipe`` returns). The child gets the
-parent's ``sys.path``, runs single-threaded (:func:`landscape_gym.threads.mark_worker`, so the MuJoCo engine
+parent's ``sys.path``, runs single-threaded (:func:`landscape_gym.common.threads.mark_worker`, so the MuJoCo engine
 uses one physics thread), ignores SIGINT (a Ctrl-C of training reaches the whole process group; the worker ends
 when its parent does), and exits when the socket closes or its parent dies.
 
@@ -47,7 +47,7 @@ in ``tensorboard/data/server/run.rs``), so the worker's tags appear beside SB3's
 Python loader (``--load_fast=false``, ``EventAccumulator``) reads a run's files one after the other and, once it
 has moved to the newer file, no longer reads the older one (``DirectoryWatcher``): read after training it sees
 both files in full. The worker's event files end in :data:`WORKER_EVENTS_SUFFIX`, so a resumed run knows which
-events a killed worker wrote (:func:`landscape_gym.app_resume.trim_event_files` drops those of the slices it takes
+events a killed worker wrote (:func:`landscape_gym.cli.resume.trim_event_files` drops those of the slices it takes
 again).
 """
 
@@ -73,8 +73,8 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.atomic_files import atomic_write_npz
-from landscape_gym.validation import check_choice
+from landscape_gym.common.atomic_files import atomic_write_npz
+from landscape_gym.common.validation import check_choice
 
 from .slice_spec import SliceJob, SliceSpec
 
@@ -370,8 +370,8 @@ def serve(fd: int, parent: int | None = None, priority: str = "idle") -> None:
     ``priority``: its CPU priority (:func:`lower_priority`), set first, so every thread started later has it.
     """
     lower_priority(priority)
-    from landscape_gym.third_party import quiet_third_party_noise
-    from landscape_gym.threads import mark_worker
+    from landscape_gym.common.third_party import quiet_third_party_noise
+    from landscape_gym.common.threads import mark_worker
 
     mark_worker()  # one thread (before torch is imported), and the MuJoCo engine's default of one physics thread
     quiet_third_party_noise()  # the filter of the commands' entry points, in this process too

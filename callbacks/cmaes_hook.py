@@ -16,23 +16,23 @@ The plane is either a random plane drawn once per run (``plane="random"``, seede
 generations share their axes), the two leading eigenvectors of the current search covariance
 (``plane="covariance"``, ``state.principal_axes(2)``: the directions CMA-ES has learned to search along; they
 turn as the covariance adapts, so those slices do not share axes), or the two extreme eigenvectors of the
-objective's Hessian at the mean (``plane="hessian"``, :func:`~landscape_gym.curvature.hessian_plane`: the
+objective's Hessian at the mean (``plane="hessian"``, :func:`~landscape_gym.analysis.curvature.hessian_plane`: the
 highest- and lowest-curvature directions, along which the slice shows the full condition number; its
 eigenvalues and κ are logged with the slice). With ``extent_unit="sigma"`` the half-width is
 ``extent × state.sigma`` (follows the search distribution as it shrinks), with ``"absolute"`` it is fixed.
 
-Opt-in analytics: ``health`` (names of :data:`~landscape_gym.health.PROBES`) adds
-:func:`~landscape_gym.health.probe_health`'s numbers at the mean to every slice's scalars; ``path=True`` keeps the
-mean of every generation and, at :meth:`CMAESLandscapeHook.close`, slices the path's PCA plane and a random plane
+Opt-in analytics: ``health`` (names of :data:`~landscape_gym.analysis.health.PROBES`) adds
+:func:`~landscape_gym.analysis.health.probe_health`'s numbers at the mean to every slice's scalars; ``path=True`` keeps
+the mean of every generation and, at :meth:`CMAESLandscapeHook.close`, slices the path's PCA plane and a random plane
 with the path drawn on them and the line from the first to the final mean
-(:func:`~landscape_gym.path_slice.analyze_path`: ``path.npz``, ``path_pca.*``, ``path_random.*``, ``path_line.*``
+(:func:`~landscape_gym.runs.path_slice.analyze_path`: ``path.npz``, ``path_pca.*``, ``path_random.*``, ``path_line.*``
 under ``save_dir``, the images ``landscape/path``, ``landscape/path_random``, ``landscape/path_line``).
 
 The optimization is not changed: the hook evaluates on the objective's own env copies, restores the global random
 streams (torch, numpy, python) and the objective's ``simulated_steps`` counter (so the driver's step budget
-counts only optimization steps): every slice goes through :func:`landscape_gym.slicing.take_slice`, and the hook
+counts only optimization steps): every slice goes through :func:`landscape_gym.grid.slicing.take_slice`, and the hook
 reads only plain fields of the state; the Hessian planes, the probes and the path's slices run under
-:func:`~landscape_gym.slicing.uncounted` too. It never stops the run either: a slice that raises is counted, warned
+:func:`~landscape_gym.grid.slicing.uncounted` too. It never stops the run either: a slice that raises is counted, warned
 about once, written to TensorBoard (``landscape/errors``, ``landscape/skipped``, the error as a
 ``landscape/error`` text: :class:`~landscape_gym.callbacks.faults.SliceFaults`) and skipped, unless
 ``on_error="raise"``.
@@ -48,12 +48,12 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.color_scale import DEFAULT_COLOR_LIMITS
-from landscape_gym.directions import NORMALIZATIONS, Plane, plane_from_directions, random_plane
-from landscape_gym.health import check_probes
-from landscape_gym.slicing import check_grid, take_slice
-from landscape_gym.triggers import EveryN
-from landscape_gym.validation import check_bool, check_choice, check_int, check_number, check_seed
+from landscape_gym.analysis.health import check_probes
+from landscape_gym.common.triggers import EveryN
+from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_seed
+from landscape_gym.grid.planes import NORMALIZATIONS, Plane, plane_from_directions, random_plane
+from landscape_gym.grid.slicing import check_grid, take_slice
+from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS
 
 from .faults import SliceFaults, write_run_animation
 from .path_recorder import PathRecorder
@@ -79,7 +79,7 @@ class CMAESLandscapeHook:
         log_dir: TensorBoard folder (ignored when ``writer`` is given).
         writer: a :class:`LandscapeTensorBoardWriter` to share.
         every_generations: cadence in generations (> 0; default 10); generation 1 is always logged, then every
-            multiple (:class:`~landscape_gym.triggers.EveryN` with ``first=True``, in :attr:`trigger`).
+            multiple (:class:`~landscape_gym.common.triggers.EveryN` with ``first=True``, in :attr:`trigger`).
         every_steps: the cadence counted in ``step`` instead (e.g. ``step="simulated_steps"``: a slice each time
             the simulated steps reach or cross a multiple, as the SB3 callback counts timesteps); the first
             generation is always logged. Give this or ``every_generations``, not both.
@@ -88,18 +88,18 @@ class CMAESLandscapeHook:
         extent_unit: ``"absolute"`` (plane units) or ``"sigma"`` (multiples of the current step size).
         plane: ``"random"`` (drawn once, with ``normalization``), ``"covariance"`` (the two leading covariance
             eigenvectors of each generation) or ``"hessian"`` (the two extreme Hessian eigenvectors at each
-            generation's mean, :func:`~landscape_gym.curvature.hessian_plane`; ``hessian_eigenvalue_u``,
+            generation's mean, :func:`~landscape_gym.analysis.curvature.hessian_plane`; ``hessian_eigenvalue_u``,
             ``hessian_eigenvalue_v`` and ``hessian_kappa`` are logged with the slice). Its cost: Hessian-vector
             products by finite differences of ``4d + 2`` points each (autograd for a TorchObjective); for
             ``d <= 40`` the whole Hessian in one batch of ``4d² + 2`` points, beyond that about 40 Lanczos products
             (one objective call each), plus one batched check of the two eigenvectors.
-        hessian_options: keyword arguments of :func:`~landscape_gym.curvature.hessian_plane` (``pair``,
+        hessian_options: keyword arguments of :func:`~landscape_gym.analysis.curvature.hessian_plane` (``pair``,
             ``method``, ``step``, ``solver``, ``tol``, ...) with ``plane="hessian"``; default ``{}``.
-        health: probes of :data:`~landscape_gym.health.PROBES` (``"gradient_line"``, ``"curvature"``) run at the
-            mean of every slice, their numbers (:func:`~landscape_gym.health.probe_health`) logged as the slice's
-            scalars; they evaluate the objective again (see its cost there); default none.
+        health: probes of :data:`~landscape_gym.analysis.health.PROBES` (``"gradient_line"``, ``"curvature"``) run at
+            the mean of every slice, their numbers (:func:`~landscape_gym.analysis.health.probe_health`) logged as the
+            slice's scalars; they evaluate the objective again (see its cost there); default none.
         path: keep the mean of every generation and analyse the path at :meth:`close`
-            (:func:`~landscape_gym.path_slice.analyze_path`, result in :attr:`path_report`).
+            (:func:`~landscape_gym.runs.path_slice.analyze_path`, result in :attr:`path_report`).
         normalization: of the random plane (``"unit"`` by default: trajectory parameters have no filters).
         seed: seed of the random plane.
         step: the TensorBoard step of a slice: ``"generation"``, ``"evaluations"`` or ``"simulated_steps"``.

@@ -12,7 +12,7 @@ Holds:
 - :class:`LandscapeWarning`: the warning category (filter it with ``warnings.filterwarnings``).
 - :class:`SliceError`: an error of a slice raised again in the training thread (``on_error="raise"``).
 - :func:`write_run_animation`: a run's animation at its end
-  (:func:`landscape_gym.animation.animate_run`), an error in it a warning, never one of training.
+  (:func:`landscape_gym.runs.animation.animate_run`), an error in it a warning, never one of training.
 
 A slice that fails is also a skipped slice (reason ``"error"``): ``landscape/skipped`` counts every slice that
 was due and has no landscape, ``landscape/errors`` the ones of them that failed.
@@ -27,7 +27,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from landscape_gym.validation import check_choice
+from landscape_gym.common.validation import check_choice
 
 __all__ = ["ON_ERROR", "SKIP_REASONS", "LandscapeWarning", "SliceError", "SliceFaults", "write_run_animation"]
 
@@ -157,7 +157,7 @@ def write_run_animation(owner: str, folder: str | os.PathLike) -> Path | None:
     slice, a missing encoder) is a :class:`LandscapeWarning` and None: the run's results are all there already.
     """
     try:
-        from landscape_gym.animation import animate_run
+        from landscape_gym.runs.animation import animate_run
 
         return animate_run(folder)
     except Exception as err:

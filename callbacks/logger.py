@@ -7,7 +7,7 @@ Holds:
   module, evaluates a 2D slice of the mean episode return around it
   (:class:`~landscape_gym.objectives.torch_policy.TorchPolicyObjective`, on its own evaluation env copies) along a
   plane drawn once per run, saves the parameter vector, a ``snapshot.json`` and the
-  :class:`~landscape_gym.landscape.Landscape` side by side, and writes image and scalars to TensorBoard
+  :class:`~landscape_gym.grid.landscape.Landscape` side by side, and writes image and scalars to TensorBoard
   (:class:`~landscape_gym.callbacks.tensorboard.LandscapeTensorBoardWriter`). ``logger.close()`` (or the end of a
   ``with`` block) takes the end slice, waits for the background worker, slices the optimizer's path
   (``path=True``) and writes the run's GIF.
@@ -23,15 +23,15 @@ methods below from SB3's template methods. Any other framework can do the same:
 2. :meth:`~LandscapeLogger.start` at a ``step``: the slices a checkpoint held in flight are queued again, first; the
    start slice is due (``at_start``, once per run); ``total_timesteps`` says where this stretch of training ends.
 3. :meth:`~LandscapeLogger.observe` at every step count: a slice is due at every multiple of ``every_timesteps``
-   reached or crossed (:class:`landscape_gym.triggers.EveryN`); one due at or after ``total_timesteps`` is left to
-   the end slice, which takes it after the last update.
+   reached or crossed (:class:`landscape_gym.common.triggers.EveryN`); one due at or after ``total_timesteps`` is left
+   to the end slice, which takes it after the last update.
 4. :meth:`~LandscapeLogger.end` at the last step: the end slice (``at_end``), unless a slice was due at that step or
    the policy is the last slice's; :meth:`~LandscapeLogger.finish` then waits for the worker, slices the path,
    closes the writer, writes the GIF and gives the folders back.
 
 A due slice costs the training thread a copy of the parameters (``snapshot_state()``) and its files; the worker
 process (``mode="async"``, :mod:`.runner`) evaluates, renders and writes. Training is never changed: the snapshot
-runs inside :func:`landscape_gym.threads.isolated_global_state`, and ``tests/callbacks/test_logger.py`` trains a
+runs inside :func:`landscape_gym.common.threads.isolated_global_state`, and ``tests/callbacks/test_logger.py`` trains a
 plain PPO loop with and without the logger to the same parameters bit for bit.
 """
 
@@ -48,14 +48,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from landscape_gym.color_scale import ColorScale
-from landscape_gym.directions import BIAS_MODES, NORMALIZATIONS, Plane, random_plane
-from landscape_gym.env_factory import as_env_factory, build_env
-from landscape_gym.health import check_probes
-from landscape_gym.slicing import check_grid
-from landscape_gym.threads import isolated_global_state
-from landscape_gym.triggers import EveryN
-from landscape_gym.validation import check_bool, check_choice, check_int, check_number, check_seed, check_text
+from landscape_gym.analysis.health import check_probes
+from landscape_gym.common.threads import isolated_global_state
+from landscape_gym.common.triggers import EveryN
+from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_seed, check_text
+from landscape_gym.envs.factory import as_env_factory, build_env
+from landscape_gym.grid.planes import BIAS_MODES, NORMALIZATIONS, Plane, random_plane
+from landscape_gym.grid.slicing import check_grid
+from landscape_gym.plotting.color_scale import ColorScale
 from landscape_gym.wrappers.determinism import require_determinism
 
 from .background import state_digest
@@ -75,7 +75,7 @@ class LandscapeLogger:
     """Log a 2D slice of the return landscape around a policy every ``every_timesteps`` steps of any training loop.
 
     Args:
-        eval_env: an env id (made with ``env_kwargs``), an :class:`~landscape_gym.env_factory.EnvFactory` or a
+        eval_env: an env id (made with ``env_kwargs``), an :class:`~landscape_gym.envs.factory.EnvFactory` or a
             factory of fresh envs, deterministic from a reset seed (checked here; else wrap it in
             :class:`landscape_gym.wrappers.DeterministicReset`). Never the training env.
         every_timesteps: cadence in the loop's step count (environment steps, > 0).
@@ -101,7 +101,7 @@ class LandscapeLogger:
             would be identical (deterministic env and policy).
         deterministic: evaluate the mean (greedy) action (True) or sample actions (False).
         max_steps: episode horizon; default the eval env's ``max_episode_steps``.
-        normalization, bias: of the random directions (:func:`landscape_gym.directions.random_plane`).
+        normalization, bias: of the random directions (:func:`landscape_gym.grid.planes.random_plane`).
         seed: seed of the directions, of the evaluation resets and of stochastic evaluation's noise.
         renormalize: False (default): directions normalized once, at the initial parameters (slices share their
             axes); True: normalized again to each snapshot's filter norms (Li et al.'s per-model convention).
@@ -128,14 +128,14 @@ class LandscapeLogger:
             (False; call :meth:`finish` when done). :meth:`close` always finishes.
         color_limits: the colour scale of the images over the run: ``"running"`` (default: the union of the
             ranges so far), ``"first"``, ``(lo, hi)`` or ``None`` (each image its own range)
-            (:class:`~landscape_gym.color_scale.ColorScale`).
+            (:class:`~landscape_gym.plotting.color_scale.ColorScale`).
         directions: ``"random"`` (one seeded plane for the run) or ``"hessian"`` (at each snapshot, the plane of
             the two extreme Hessian eigenvectors there; ``hessian_options`` go to
-            :func:`~landscape_gym.curvature.hessian_plane`).
-        health: probes of :func:`landscape_gym.health.probe_health` at each snapshot (``"gradient_line"``,
+            :func:`~landscape_gym.analysis.curvature.hessian_plane`).
+        health: probes of :func:`landscape_gym.analysis.health.probe_health` at each snapshot (``"gradient_line"``,
             ``"curvature"``); the grid's own health numbers are always logged.
         path: keep the policy's parameters every ``path_every`` steps (default ``every_timesteps // 4``) and at
-            every slice; at the end, :func:`landscape_gym.path_slice.analyze_path` of them (``<save_dir>/path_*``).
+            every slice; at the end, :func:`landscape_gym.runs.path_slice.analyze_path` of them (``<save_dir>/path_*``).
         folder_in_use: when another live run owns the run folder or ``save_dir``: ``"raise"`` (default:
             :class:`~landscape_gym.callbacks.run_folder.FolderInUseError`) or ``"subfolder"`` (the first free
             ``run-<k>`` sub-folder).

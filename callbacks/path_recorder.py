@@ -3,7 +3,7 @@
 Holds :class:`PathRecorder`: the :class:`~landscape_gym.callbacks.LandscapeCallback` adds the actor's parameter
 vector where each ``learn()`` starts and ends, at every ``every`` timesteps and at every slice; at its ``close()``
 (the end of ``learn()`` by default) it hands the path to
-:func:`landscape_gym.path_slice.analyze_path` (the slices of the path's PCA plane and of the run's random plane
+:func:`landscape_gym.runs.path_slice.analyze_path` (the slices of the path's PCA plane and of the run's random plane
 with the path drawn on them, the line from the first to the final snapshot; files under the snapshots' folder,
 images in TensorBoard). The snapshots stay in memory: ``8·d`` bytes each for ``d`` parameters.
 :func:`report_skipped` logs the planes a path could not be drawn on (the CMA-ES hook uses it too).
@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.path_slice import PathReport, analyze_path
-from landscape_gym.triggers import EveryN
-from landscape_gym.validation import check_int
+from landscape_gym.common.triggers import EveryN
+from landscape_gym.common.validation import check_int
+from landscape_gym.runs.path_slice import PathReport, analyze_path
 
 from .faults import SliceFaults
 
@@ -26,7 +26,7 @@ __all__ = ["PathRecorder", "report_skipped"]
 
 
 def report_skipped(report: PathReport | None, faults: SliceFaults, step: int) -> None:
-    """Each plane (or the line) :func:`~landscape_gym.path_slice.analyze_path` could not draw, as a skipped slice
+    """Each plane (or the line) :func:`~landscape_gym.runs.path_slice.analyze_path` could not draw, as a skipped slice
     (reason ``"path"``: warned once, ``landscape/skipped`` in TensorBoard), with its reason."""
     for kind, why in ({} if report is None else report.skipped).items():
         faults.skip(step, "path", f"{kind}: {why}")
@@ -65,7 +65,7 @@ class PathRecorder:
 
     def analyze(self, objective: Any, out_dir: Path, faults: SliceFaults, *, step_label: str = "training step",
                 **options: Any) -> PathReport | None:
-        """:func:`~landscape_gym.path_slice.analyze_path` of the path so far (at least 2 snapshots), at the last
+        """:func:`~landscape_gym.runs.path_slice.analyze_path` of the path so far (at least 2 snapshots), at the last
         snapshot's step; ``step_label`` says what the steps count, ``options`` go to it. An error is counted and
         logged by ``faults`` (raised again with ``on_error="raise"``), never raised into training otherwise."""
         if len(self.steps) < 2:

@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from landscape_gym.atomic_files import atomic_write_bytes
-from landscape_gym.color_scale import ColorScale
+from landscape_gym.common.atomic_files import atomic_write_bytes
+from landscape_gym.plotting.color_scale import ColorScale
 
 from .tensorboard import LandscapeTensorBoardWriter
 

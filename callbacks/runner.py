@@ -27,8 +27,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from landscape_gym.color_scale import ColorScale
-from landscape_gym.validation import check_choice, check_int
+from landscape_gym.common.validation import check_choice, check_int
+from landscape_gym.plotting.color_scale import ColorScale
 
 from .background import MODES, ON_FULL, SliceJob, SliceSpec, SliceWorker, WorkerSetup, record_history
 from .faults import LandscapeWarning, SliceFaults

@@ -5,7 +5,7 @@ Holds:
 - :class:`LandscapeCallback`: every ``every_timesteps`` it snapshots the actor, evaluates a 2D slice of the
   mean episode return around it (:class:`~landscape_gym.objectives.policy.SB3PolicyObjective`, on its own
   evaluation env copies) along a plane drawn once per run, saves the model, the parameter vector, a
-  ``snapshot.json`` and the :class:`~landscape_gym.landscape.Landscape` side by side, and writes image and
+  ``snapshot.json`` and the :class:`~landscape_gym.grid.landscape.Landscape` side by side, and writes image and
   scalars to the run's TensorBoard (:class:`~landscape_gym.callbacks.tensorboard.LandscapeTensorBoardWriter`).
 
 It is a thin adapter over the framework-free :class:`~landscape_gym.callbacks.logger.LandscapeLogger` (the same
@@ -26,7 +26,7 @@ training only through ``self.model`` and ``self.logger``:
    (``total_timesteps``), one :class:`~landscape_gym.callbacks.faults.LandscapeWarning` says so, once per run.
 4. ``_on_step``: with ``path=True`` the actor's parameters are kept every ``path_every`` timesteps. At every
    multiple of ``every_timesteps`` (crossed, with vectorized envs:
-   :class:`landscape_gym.triggers.EveryN`) a slice is due; one due at or after ``total_timesteps`` is left to
+   :class:`landscape_gym.common.triggers.EveryN`) a slice is due; one due at or after ``total_timesteps`` is left to
    the end slice (step 5), which takes it after the last update. The training thread takes the snapshot (a copy of
    the actor's parameters and normalization statistics, ``snapshot_state()``), skips it if it equals the last
    one (``"duplicate"``), saves ``actor_parameters.npy``, ``snapshot.json`` and ``model.zip`` (which needs the
@@ -79,7 +79,7 @@ class LandscapeCallback(BaseCallback):
     """Log a 2D slice of the return landscape around the current policy every ``every_timesteps``.
 
     Args:
-        eval_env: an env id (made with ``env_kwargs``), an :class:`~landscape_gym.env_factory.EnvFactory` or a
+        eval_env: an env id (made with ``env_kwargs``), an :class:`~landscape_gym.envs.factory.EnvFactory` or a
             factory of fresh envs, deterministic from a reset seed (checked here). Never the training env.
         verbose: 1 prints one line per slice and every skipped or failed one.
         **settings: the keyword arguments of :class:`~landscape_gym.callbacks.logger.LandscapeLogger`, with its

@@ -5,7 +5,7 @@ Holds:
 - :data:`DIRECTIONS`: the planes a run's slices can lie on (``"random"``, drawn once; ``"hessian"``, found at
   every snapshot).
 - :class:`SliceSpec`: a run's fixed slice settings (the plane drawn once, the grid, the time budget, the health
-  probes) and :meth:`~SliceSpec.take`, one snapshot's slice through :func:`landscape_gym.slicing.take_slice`: the
+  probes) and :meth:`~SliceSpec.take`, one snapshot's slice through :func:`landscape_gym.grid.slicing.take_slice`: the
   same code in the training process (``mode="sync"``) and in the worker (``mode="async"``).
 - :class:`SliceJob`: one snapshot to slice, as plain data (the step, the objective's ``snapshot_state()``, the
   folder, the title).
@@ -28,11 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.atomic_files import atomic_write_files, npz_bytes
-from landscape_gym.directions import Plane, random_plane
-from landscape_gym.landscape import grid_coordinates
-from landscape_gym.slicing import LandscapeSink, SliceResult, take_slice, uncounted
-from landscape_gym.threads import isolated_global_state
+from landscape_gym.common.atomic_files import atomic_write_files, npz_bytes
+from landscape_gym.common.threads import isolated_global_state
+from landscape_gym.grid.landscape import grid_coordinates
+from landscape_gym.grid.planes import Plane, random_plane
+from landscape_gym.grid.slicing import LandscapeSink, SliceResult, take_slice, uncounted
 
 __all__ = ["DIRECTIONS", "PLANE_FORMAT", "PlaneRecord", "SliceJob", "SliceSpec", "check_hessian_options",
            "load_plane_record", "save_plane_record", "slice_analytics"]
@@ -43,12 +43,12 @@ PLANE_FORMAT = 1
 DIRECTIONS: tuple[str, ...] = ("random", "hessian")
 """``"random"``: one seeded random plane per run, moved to each snapshot (slices share their axes);
 ``"hessian"``: at each snapshot the plane of the two extreme Hessian eigenvectors there
-(:func:`landscape_gym.curvature.hessian_plane`), which turns as training goes on."""
+(:func:`landscape_gym.analysis.curvature.hessian_plane`), which turns as training goes on."""
 
 
 def check_hessian_options(options: Any, plane: str, hessian: str = "hessian") -> dict[str, Any]:
-    """``hessian_options`` as a dict of :func:`~landscape_gym.curvature.hessian_plane`'s keyword arguments (``{}``
-    for None), given only where the plane is ``hessian`` (``ValueError`` naming the argument otherwise).
+    """``hessian_options`` as a dict of :func:`~landscape_gym.analysis.curvature.hessian_plane`'s keyword arguments
+    (``{}`` for None), given only where the plane is ``hessian`` (``ValueError`` naming the argument otherwise).
 
     >>> check_hessian_options({"maxiter": 5}, "hessian"), check_hessian_options(None, "random")
     ({'maxiter': 5}, {})
@@ -70,18 +70,18 @@ def slice_analytics(objective: Any, center: np.ndarray, *, hessian: bool, plane_
                     hessian_options: dict[str, Any], health: tuple[str, ...]) -> tuple[Plane, dict[str, float]]:
     """The plane of a slice around ``center`` and the scalars found on the way, for the SB3 callback and the CMA-ES
     hook alike: with ``hessian`` the plane of the two extreme Hessian eigenvectors there
-    (:func:`~landscape_gym.curvature.hessian_plane` with ``hessian_options``) and its eigenvalues and κ, else
-    ``plane_at(center)``; the ``health`` probes' numbers (:func:`~landscape_gym.health.probe_health`); and
+    (:func:`~landscape_gym.analysis.curvature.hessian_plane` with ``hessian_options``) and its eigenvalues and κ, else
+    ``plane_at(center)``; the ``health`` probes' numbers (:func:`~landscape_gym.analysis.health.probe_health`); and
     ``analytics_seconds`` (their time, which ``max_eval_seconds``, a cap on the grid, does not cover) when there is
     any of them. The global random streams are left as they were and the evaluations do not count in
     ``simulated_steps``."""
-    from landscape_gym.health import hessian_health, probe_health
+    from landscape_gym.analysis.health import hessian_health, probe_health
 
     scalars: dict[str, float] = {}
     t0 = time.perf_counter()
     with isolated_global_state(), uncounted(objective):
         if hessian:
-            from landscape_gym.curvature import hessian_plane
+            from landscape_gym.analysis.curvature import hessian_plane
 
             plane = hessian_plane(objective, center, **hessian_options)
             scalars.update(hessian_health(plane))
@@ -127,9 +127,9 @@ class SliceSpec:
     directions: str = "random"
     """One of :data:`DIRECTIONS`."""
     hessian_options: dict[str, Any] = field(default_factory=dict)
-    """Keyword arguments of :func:`~landscape_gym.curvature.hessian_plane` (``directions="hessian"``)."""
+    """Keyword arguments of :func:`~landscape_gym.analysis.curvature.hessian_plane` (``directions="hessian"``)."""
     health: tuple[str, ...] = ()
-    """The health probes of :func:`landscape_gym.health.probe_health` taken at each snapshot."""
+    """The health probes of :func:`landscape_gym.analysis.health.probe_health` taken at each snapshot."""
 
     def plane_at(self, center: np.ndarray) -> Plane:
         """The plane of a slice around ``center``."""
@@ -190,11 +190,12 @@ def _pair(value: Any) -> tuple[Any, Any]:
 def save_plane_record(folder: str | os.PathLike, plane: Plane, *, extent: Any, resolution: Any, step: int,
                       run: str = "", extra: dict[str, Any] | None = None) -> Path:
     """Write ``<folder>/plane.npz`` and ``plane.json`` (both or neither): ``plane`` and the grid of ``extent`` and
-    ``resolution`` (:func:`~landscape_gym.landscape.grid_coordinates`) at ``step`` of ``run``; returns the ``.npz``.
+    ``resolution`` (:func:`~landscape_gym.grid.landscape.grid_coordinates`) at ``step`` of ``run``; returns the
+    ``.npz``.
 
     Example:
         >>> import tempfile
-        >>> from landscape_gym.directions import random_plane
+        >>> from landscape_gym.grid.planes import random_plane
         >>> p = random_plane(np.ones(3), seed=4)
         >>> with tempfile.TemporaryDirectory() as d:
         ...     _ = save_plane_record(d, p, extent=0.5, resolution=(5, 7), step=12, run="PPO Pendulum-v1")
@@ -249,7 +250,7 @@ def load_plane_record(folder: str | os.PathLike) -> PlaneRecord | None:
         return _read_plane_files(folder)
     if not (folder / "landscape.npz").is_file():
         return None
-    from landscape_gym.landscape import load_landscape
+    from landscape_gym.grid.landscape import load_landscape
 
     ls = load_landscape(folder / "landscape")
     meta = ls.metadata

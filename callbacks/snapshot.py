@@ -4,8 +4,8 @@ of the CMA-ES hook, and its ``snapshot.json``.
 Holds:
 
 - :func:`snapshot_document`: what ``snapshot.json`` holds (format :data:`SNAPSHOT_FORMAT`): the algorithm, the
-  timesteps, how to rebuild the evaluation env (:func:`landscape_gym.env_factory.describe_env_factory`: an
-  :class:`~landscape_gym.env_factory.EnvFactory`'s ``to_dict()``, or ``{"factory": "module:qualname"}`` for a user
+  timesteps, how to rebuild the evaluation env (:func:`landscape_gym.envs.factory.describe_env_factory`: an
+  :class:`~landscape_gym.envs.factory.EnvFactory`'s ``to_dict()``, or ``{"factory": "module:qualname"}`` for a user
   callable) and the slice settings, so ``landscape-gym-slice`` can slice the snapshot again without a Hydra config.
 - :func:`save_snapshot`: write ``actor_parameters.npy``, ``snapshot.json`` and (with ``save_model``)
   ``model.zip`` and ``vecnormalize.pkl``; each file through a temporary file and a rename.
@@ -39,8 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.env_factory import as_env_factory, describe_env_factory
-from landscape_gym.landscape import atomic_write_bytes
+from landscape_gym.envs.factory import as_env_factory, describe_env_factory
+from landscape_gym.grid.landscape import atomic_write_bytes
 
 from .slice_spec import SliceJob
 

@@ -3,7 +3,7 @@
 Holds:
 
 - :class:`LandscapeTensorBoardWriter`: :meth:`~LandscapeTensorBoardWriter.log` writes one
-  :class:`~landscape_gym.landscape.Landscape` at a step (the image ``Landscape/slice``, 840 px wide, titled with
+  :class:`~landscape_gym.grid.landscape.Landscape` at a step (the image ``Landscape/slice``, 840 px wide, titled with
   the run, the step, the plane and the extent in words, on the run's colour scale; the mesh on the run's height
   scale; the scalars under ``landscape/``); :meth:`~LandscapeTensorBoardWriter.log_final` the final slice (image,
   mesh, its numbers as one table in the Text tab, and the HParams tab's metrics);
@@ -42,9 +42,9 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.color_scale import ColorScale
-from landscape_gym.landscape import Landscape
-from landscape_gym.validation import check_choice, check_int
+from landscape_gym.common.validation import check_choice, check_int
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.plotting.color_scale import ColorScale
 
 from .tensorboard_tags import (
     FINAL_SCALAR_PREFIX,
@@ -98,8 +98,8 @@ def plane_words(landscape: Landscape) -> str:
 
     Example:
         >>> from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-        >>> from landscape_gym.directions import random_plane
-        >>> from landscape_gym.landscape import evaluate
+        >>> from landscape_gym.grid.planes import random_plane
+        >>> from landscape_gym.grid.landscape import evaluate
         >>> f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
         >>> plane_words(evaluate(f, random_plane(f.center, seed=0), resolution=3))
         'random plane; α, β from −1 to 1 times the directions (unit-length directions: 1 is a distance of 1 in \
@@ -172,7 +172,7 @@ class LandscapeTensorBoardWriter:
             one height scale over the run.
         color_limits: the colour scale of the images and meshes over the run: ``None`` (each slice its own
             range), ``"first"`` (the first slice's range for every later one), ``"running"`` (the union of the
-            ranges so far), a fixed ``(lo, hi)``, or a :class:`~landscape_gym.color_scale.ColorScale` to share
+            ranges so far), a fixed ``(lo, hi)``, or a :class:`~landscape_gym.plotting.color_scale.ColorScale` to share
             (for example across writers of one run). A value outside the limits takes the nearest limit's colour.
             On a log scale the limits are gaps to the best value, from the slices' floor (the smallest so far with
             ``"running"``, else the first's) to the width of the run's range: a colour is one gap at every step.
@@ -184,8 +184,8 @@ class LandscapeTensorBoardWriter:
     Example:
         >>> import tempfile
         >>> from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-        >>> from landscape_gym.directions import random_plane
-        >>> from landscape_gym.landscape import evaluate
+        >>> from landscape_gym.grid.planes import random_plane
+        >>> from landscape_gym.grid.landscape import evaluate
         >>> f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
         >>> ls = evaluate(f, random_plane(f.center, seed=0), resolution=5)
         >>> with tempfile.TemporaryDirectory() as d:
@@ -386,8 +386,8 @@ class LandscapeTensorBoardWriter:
         """The slice's mesh: colours on the run's colour limits, heights on one scale over the run (fixed by the
         first mesh: its limits' low end at height 0, their range as tall as its grid is wide), so a height is one
         value at every step (a value past the first limits rises above or sinks below that box)."""
-        from landscape_gym.color_scale import value_range
         from landscape_gym.plotting import mesh_data
+        from landscape_gym.plotting.color_scale import value_range
 
         if self._mesh_frame is None:
             lo, hi = limits if limits is not None else (value_range(landscape) or (0.0, 1.0))
@@ -448,7 +448,7 @@ class LandscapeTensorBoardWriter:
         self._write_hparams_run(summaries)
 
     def log_path(self, path_slice: Any, step: int, *, name: str = "path", title: str | None = None) -> None:
-        """Write an optimizer's path on its slice (a :class:`~landscape_gym.path_slice.PathSlice`) as the image
+        """Write an optimizer's path on its slice (a :class:`~landscape_gym.runs.path_slice.PathSlice`) as the image
         ``name`` (one of :data:`PATH_TAGS`): every snapshot at its projection, filled by its off-plane distance."""
         from landscape_gym.plotting.path import path_image
 
@@ -459,7 +459,7 @@ class LandscapeTensorBoardWriter:
         self.writer.flush()
 
     def log_line(self, line: Any, step: int, *, name: str = "path_line", title: str | None = None) -> None:
-        """Write a 1D line (a :class:`~landscape_gym.lines.Line`) with its cliffs as the image ``name``."""
+        """Write a 1D line (a :class:`~landscape_gym.analysis.lines.Line`) with its cliffs as the image ``name``."""
         from landscape_gym.plotting import figure_to_array
         from landscape_gym.plotting.lines import line_figure
 

@@ -4,10 +4,11 @@ Holds:
 
 - :data:`TAGS`, :data:`SCALAR_TAGS`: the items :meth:`LandscapeTensorBoardWriter.log
   <landscape_gym.callbacks.tensorboard.LandscapeTensorBoardWriter.log>` writes for every slice;
-  :data:`DIAGNOSTIC_TAGS` those it adds where the points are episodes (:func:`landscape_gym.diagnostics.summarize`);
-  :data:`PROBE_TAGS` those of the opt-in health probes and of Hessian planes; :data:`PATH_TAGS` the images of the
-  optimizer's path; :data:`FINAL_SLICE_TAG`, :data:`SUMMARY_TAG`: the final slice's image and its table;
-  :data:`RESULT_TAGS`, :data:`FINAL_SCALAR_PREFIX`: the final results the HParams tab shows.
+  :data:`DIAGNOSTIC_TAGS` those it adds where the points are episodes
+  (:func:`landscape_gym.objectives.diagnostics.summarize`); :data:`PROBE_TAGS` those of the opt-in health probes and of
+  Hessian planes; :data:`PATH_TAGS` the images of the optimizer's path; :data:`FINAL_SLICE_TAG`, :data:`SUMMARY_TAG`:
+  the final slice's image and its table; :data:`RESULT_TAGS`, :data:`FINAL_SCALAR_PREFIX`: the final results the HParams
+  tab shows.
 - :func:`image_group`, :func:`image_tag`: where the pictures go. TensorBoard's Time Series and Images dashboards
   group tags by their first path component and order the groups and the cards in them by tag name, capitals
   before lowercase letters (``compareTagNames`` of its frontend). So the slices go to the capitalized prefix,
@@ -29,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.diagnostics import summarize
-from landscape_gym.health import HEALTH_DESCRIPTIONS, PROBE_HEALTH, grid_health
-from landscape_gym.landscape import Landscape
+from landscape_gym.analysis.health import HEALTH_DESCRIPTIONS, PROBE_HEALTH, grid_health
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.objectives.diagnostics import summarize
 
 __all__ = [
     "DIAGNOSTIC_TAGS",
@@ -247,13 +248,13 @@ def summary_markdown(scalars: dict[str, float], *, title: str = "", facts: dict[
 
 def landscape_scalars(landscape: Landscape, eval_seconds: float | None = None) -> dict[str, float]:
     """The scalar summary of a slice: center and best values, best offset, the grid's health
-    (:func:`landscape_gym.health.grid_health`), optimum count, timing, and the episodes' diagnostics where the
+    (:func:`landscape_gym.analysis.health.grid_health`), optimum count, timing, and the episodes' diagnostics where the
     slice has them (:data:`DIAGNOSTIC_TAGS`).
 
     Example:
         >>> from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-        >>> from landscape_gym.directions import random_plane
-        >>> from landscape_gym.landscape import evaluate
+        >>> from landscape_gym.grid.planes import random_plane
+        >>> from landscape_gym.grid.landscape import evaluate
         >>> f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
         >>> s = landscape_scalars(evaluate(f, random_plane(f.center, seed=0), resolution=5))
         >>> s["center_value"], s["best_offset_a"], s["local_optima"]

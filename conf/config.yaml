@@ -1,4 +1,4 @@
-# The primary config of `landscape-gym`. Every group option extends a schema of landscape_gym/config.py,
+# The primary config of `landscape-gym`. Every group option extends a schema of landscape_gym/cli/config.py,
 # so a misspelt key, a wrong type or a misspelt choice fails before anything is trained. Override anything:
 #   landscape-gym algo=sac env=hopper horizon_s=5
 #   landscape-gym -m algo=ppo,sac,cmaes horizon_s=1,5,10,20 seed=0,1,2 hydra/launcher=joblib
@@ -23,10 +23,11 @@ hydra:
     subdir: ${algo.name}_${env.name}_${horizon_tag:${horizon_s},${horizon_steps},${env.id}}_s${seed}_${hydra.job.num}
   job:
     chdir: false
-  # At the end of a sweep: summary.csv in the sweep folder, and the table printed (landscape_gym/app_summary.py).
+    name: app  # the job's log is <run dir>/app.log (Hydra names it after the job)
+  # At the end of a sweep: summary.csv in the sweep folder, and the table printed (landscape_gym/cli/summary.py).
   callbacks:
     sweep_summary:
-      _target_: landscape_gym.app_summary.SweepSummary
+      _target_: landscape_gym.cli.summary.SweepSummary
   # The job's lines go to the console as they are and, time-stamped, to <run dir>/app.log. Which rollout engine
   # each objective runs on (one line per objective: the callback's, the final slice's) goes to app.log only.
   job_logging:

@@ -12,7 +12,8 @@ The public face, ``import landscape_gym as lg``::
 
 Every name of :data:`__all__` but :data:`__version__` is imported from its module on first use (the module's
 ``__getattr__``), so ``import landscape_gym`` loads none of torch, stable-baselines3, mujoco, cma, hydra or
-tensorboard; it registers the package's Gymnasium envs and does nothing else.
+tensorboard; it registers the package's Gymnasium envs and the deprecated module paths of version 0.1
+(:mod:`landscape_gym.common.deprecation`) and does nothing else.
 """
 
 from importlib import import_module
@@ -20,6 +21,9 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from landscape_gym import envs  # noqa: F401  (registers landscape_gym/InvertedPendulum-v0)
+from landscape_gym.common import deprecation as _deprecation
+
+_deprecation.install()  # the module paths of 0.1 (landscape_gym.landscape, ...) import the new modules, warning
 
 try:
     __version__ = version("landscape-gym")  # the one version source: pyproject.toml, through the package metadata
@@ -35,17 +39,17 @@ _PUBLIC: dict[str, str] = {
     "TrajectoryObjective": "landscape_gym.objectives.trajectory",
     "SB3PolicyObjective": "landscape_gym.objectives.policy",
     "TorchPolicyObjective": "landscape_gym.objectives.torch_policy",
-    "make_env": "landscape_gym.env_factory",
+    "make_env": "landscape_gym.envs.factory",
     # planes
-    "Plane": "landscape_gym.directions",
-    "random_plane": "landscape_gym.directions",
-    "eigenvector_plane": "landscape_gym.directions",
+    "Plane": "landscape_gym.grid.planes",
+    "random_plane": "landscape_gym.grid.planes",
+    "eigenvector_plane": "landscape_gym.grid.planes",
     # taking, saving and loading a landscape
-    "evaluate": "landscape_gym.landscape",
-    "Landscape": "landscape_gym.landscape",
-    "load_landscape": "landscape_gym.landscape",
-    "load_run": "landscape_gym.run_data",
-    "find_runs": "landscape_gym.run_data",
+    "evaluate": "landscape_gym.grid.landscape",
+    "Landscape": "landscape_gym.grid.landscape",
+    "load_landscape": "landscape_gym.grid.landscape",
+    "load_run": "landscape_gym.runs.data",
+    "find_runs": "landscape_gym.runs.data",
     # numbers about a landscape
     "hessian": "landscape_gym.analysis",
     "condition_number": "landscape_gym.analysis",
@@ -70,13 +74,13 @@ if TYPE_CHECKING:  # what type checkers and IDEs see (`X as X`: a re-export); at
     from landscape_gym.callbacks import LandscapeCallback as LandscapeCallback
     from landscape_gym.callbacks import LandscapeLogger as LandscapeLogger
     from landscape_gym.cmaes import run_cmaes as run_cmaes
-    from landscape_gym.directions import Plane as Plane
-    from landscape_gym.directions import eigenvector_plane as eigenvector_plane
-    from landscape_gym.directions import random_plane as random_plane
-    from landscape_gym.env_factory import make_env as make_env
-    from landscape_gym.landscape import Landscape as Landscape
-    from landscape_gym.landscape import evaluate as evaluate
-    from landscape_gym.landscape import load_landscape as load_landscape
+    from landscape_gym.envs.factory import make_env as make_env
+    from landscape_gym.grid.landscape import Landscape as Landscape
+    from landscape_gym.grid.landscape import evaluate as evaluate
+    from landscape_gym.grid.landscape import load_landscape as load_landscape
+    from landscape_gym.grid.planes import Plane as Plane
+    from landscape_gym.grid.planes import eigenvector_plane as eigenvector_plane
+    from landscape_gym.grid.planes import random_plane as random_plane
     from landscape_gym.objectives.base import Objective as Objective
     from landscape_gym.objectives.pendulum import PendulumPolicy as PendulumPolicy
     from landscape_gym.objectives.pendulum import PendulumTrajectory as PendulumTrajectory
@@ -85,12 +89,14 @@ if TYPE_CHECKING:  # what type checkers and IDEs see (`X as X`: a re-export); at
     from landscape_gym.objectives.trajectory import TrajectoryObjective as TrajectoryObjective
     from landscape_gym.plotting import landscape_figure as landscape_figure
     from landscape_gym.plotting import save_figure as save_figure
-    from landscape_gym.run_data import find_runs as find_runs
-    from landscape_gym.run_data import load_run as load_run
+    from landscape_gym.runs.data import find_runs as find_runs
+    from landscape_gym.runs.data import load_run as load_run
 
 
 def __getattr__(name: str) -> Any:
     module = _PUBLIC.get(name)
+    if module is None and f"{__name__}.{name}" in _deprecation.MOVED_MODULES:  # landscape_gym.landscape, ...
+        return import_module(f"{__name__}.{name}")
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     value = getattr(import_module(module), name)

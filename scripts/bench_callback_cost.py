@@ -92,7 +92,7 @@ class Size:
 
 
 def _factory(horizon: int) -> Any:
-    from landscape_gym.env_factory import EnvFactory
+    from landscape_gym.envs.factory import EnvFactory
 
     return EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=horizon,
                       kwargs={"terminate_when_unhealthy": False})
@@ -142,7 +142,7 @@ def _report(sizes: list[Size], args: argparse.Namespace, load0: tuple[float, ...
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
-    from landscape_gym.threads import pin_threads
+    from landscape_gym.common.threads import pin_threads
 
     pin_threads(1)  # one torch/BLAS thread: the worker process takes the other core
     load0 = os.getloadavg()

@@ -46,7 +46,7 @@ from stable_baselines3 import PPO
 
 from landscape_gym.callbacks import MODES, LandscapeCallback
 from landscape_gym.callbacks.background import WORKER_PRIORITIES, WORKER_PRIORITY_ENV
-from landscape_gym.threads import pin_threads
+from landscape_gym.common.threads import pin_threads
 
 
 class Run:

@@ -6,7 +6,7 @@ Methods (every rate in control steps per second; one control step = 25 physics s
     (``vector_to_parameters``) and call ``evaluate_policy`` with N episodes; measured twice, at the benchmark's
     horizon and at the paper's (400 steps, 10 episodes per point, ``--paper-naive-points`` points), which is the
     baseline of the paper-scale columns;
-(b) ``policy``: :func:`landscape_gym.landscape.evaluate` of an
+(b) ``policy``: :func:`landscape_gym.grid.landscape.evaluate` of an
     :class:`~landscape_gym.objectives.policy.SB3PolicyObjective`, three ways: the generic engine
     :class:`~landscape_gym.engines.env_pool.EnvPool` in one process; the MuJoCo closed loop
     (:class:`~landscape_gym.engines.mujoco_closed_loop.MujocoClosedLoop`) on all cores as threads; the closed loop in
@@ -96,7 +96,7 @@ def _hms(seconds: float) -> str:
 
 def _fixed_start() -> tuple[Any, ...]:
     """The nominal initial pose, the same every episode."""
-    from landscape_gym.env_factory import deterministic_reset
+    from landscape_gym.envs.factory import deterministic_reset
 
     return (deterministic_reset(seed=0),)
 
@@ -148,8 +148,8 @@ class Bench:
 def _setup(args: argparse.Namespace) -> Bench:
     from stable_baselines3 import PPO
 
-    from landscape_gym.directions import random_plane
-    from landscape_gym.env_factory import EnvFactory
+    from landscape_gym.envs.factory import EnvFactory
+    from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
     factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=args.horizon, kwargs=NO_TERMINATION,
@@ -174,7 +174,7 @@ def _naive_method(b: Bench, horizon: int, episodes: int, points: np.ndarray) -> 
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from landscape_gym.env_factory import EnvFactory
+    from landscape_gym.envs.factory import EnvFactory
 
     model = b.model
     params = list(model.policy.mlp_extractor.policy_net.parameters()) + list(model.policy.action_net.parameters())
@@ -195,7 +195,7 @@ def _naive_method(b: Bench, horizon: int, episodes: int, points: np.ndarray) -> 
 
 def _policy_method(b: Bench, f: Any, backend: str = "inprocess") -> Callable[[], int]:
     """(b): the project's landscape of the policy objective ``f`` on one chunk backend."""
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.landscape import evaluate
 
     size = b.batch if backend != "inprocess" else max(b.batch, 1024)  # one process: the fewer chunks the better
 
@@ -233,7 +233,7 @@ def _trajectory_and_physics(b: Bench) -> dict[str, Callable[[], int]]:
     initial state, (b)'s policy actions (recorded on (b)'s grid) and (c)'s action sequences, replayed."""
     import mujoco
 
-    from landscape_gym.landscape import grid_coordinates
+    from landscape_gym.grid.landscape import grid_coordinates
     from landscape_gym.objectives.trajectory import TrajectoryObjective
 
     H, W, n = b.args.horizon, b.args.workers, b.n_points
@@ -290,8 +290,8 @@ def _race(methods: dict[str, Callable[[], int]], repeats: int) -> dict[str, floa
 
 def _termination_length(b: Bench) -> tuple[float, int]:
     """Mean episode length of (b) on the grid with termination on, and the number of points measured."""
-    from landscape_gym.env_factory import EnvFactory
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.envs.factory import EnvFactory
+    from landscape_gym.grid.landscape import evaluate
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
     factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=PAPER_STEPS, wrappers=_fixed_start())
@@ -305,8 +305,8 @@ def _termination_length(b: Bench) -> tuple[float, int]:
 
 def _pendulum_seconds() -> float:
     """(e): the pendulum trajectory grid at paper scale (100 x 100 points, T = 200), really run."""
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.pendulum import PendulumTrajectory
 
     pend = PendulumTrajectory(horizon=200)
@@ -361,8 +361,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     # One torch/BLAS thread: torch's default thread count on this 2-core machine made PPO training 8x slower and
     # batched forwards up to 100x slower; parallelism comes from processes and physics threads instead.
-    from landscape_gym.landscape import grid_coordinates
-    from landscape_gym.threads import pin_threads
+    from landscape_gym.common.threads import pin_threads
+    from landscape_gym.grid.landscape import grid_coordinates
 
     pin_threads(1)
     b = _setup(args)

@@ -3,7 +3,7 @@
 A paper-scale policy landscape is 100 x 100 points and, per point, one simulated episode of 400 control steps
 (20 s at 20 Hz): with a fixed initial state and a deterministic policy the paper's 10 episodes per point are one
 (``scripts/bench_landscape.py``'s docstring). This script measures the pieces of its cost in the ``"processes"``
-backend of :func:`landscape_gym.landscape.evaluate`, side by side in interleaved rounds (each piece keeps its
+backend of :func:`landscape_gym.grid.landscape.evaluate`, side by side in interleaved rounds (each piece keeps its
 best round), and adds them up for more cores. Hopper-v5, PPO's default net_arch (64-64), the MuJoCo closed loop
 (``SB3PolicyObjective(engine="mujoco")``), early termination off, so every episode runs its horizon:
 
@@ -114,7 +114,7 @@ class Setup:
 
 
 def _factory(hz: int, horizon: int) -> Any:
-    from landscape_gym.env_factory import EnvFactory, deterministic_reset
+    from landscape_gym.envs.factory import EnvFactory, deterministic_reset
 
     return EnvFactory("Hopper-v5", control_hz=hz, max_episode_steps=horizon, kwargs=NO_TERMINATION,
                       wrappers=(deterministic_reset(seed=0),))
@@ -123,7 +123,7 @@ def _factory(hz: int, horizon: int) -> Any:
 def _setup(args: argparse.Namespace) -> Setup:
     from stable_baselines3 import PPO
 
-    from landscape_gym.directions import random_plane
+    from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
     H = args.horizon
@@ -149,7 +149,7 @@ def _timed(fn: Callable[[], Any]) -> float:
 
 def _methods(s: Setup, backend: str) -> dict[str, Callable[[], float]]:
     """The timed pieces on ``backend`` (and, for ``"processes"``, the in-process ones): each returns its seconds."""
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.landscape import evaluate
 
     args, f, W, grid = s.args, s.objectives, s.args.workers, tuple(s.args.grid)
 
@@ -178,7 +178,7 @@ def _methods(s: Setup, backend: str) -> dict[str, Callable[[], float]]:
 
 def _rate_points(s: Setup) -> np.ndarray:
     """``--rate-points`` points spread evenly over the chunk measurement's grid (the same mix of gaits)."""
-    from landscape_gym.landscape import grid_coordinates
+    from landscape_gym.grid.landscape import grid_coordinates
 
     X = s.plane.points(*grid_coordinates(EXTENT, tuple(s.args.grid)))
     picks = np.linspace(0, len(X) - 1, min(s.args.rate_points, len(X))).round().astype(int)
@@ -294,7 +294,7 @@ def _report_table(p: Pieces, backend: str, note: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
-    from landscape_gym.threads import pin_threads
+    from landscape_gym.common.threads import pin_threads
 
     pin_threads(1)  # one torch/BLAS thread per process: parallelism comes from the workers
     load0 = os.getloadavg()

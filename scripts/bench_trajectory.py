@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     import mujoco
 
-    from landscape_gym.env_factory import make_env
+    from landscape_gym.envs.factory import make_env
     from landscape_gym.objectives.trajectory import TrajectoryObjective
 
     env_kwargs = {"terminate_when_unhealthy": False} if args.env in ("Hopper-v5", "Walker2d-v5") else {}

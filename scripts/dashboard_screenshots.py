@@ -55,11 +55,11 @@ def tiny_run(root: Path) -> Path:
     """A PPO run with the callback; returns its TensorBoard run folder (with ``landscapes/`` and the report)."""
     from stable_baselines3 import PPO
 
-    from landscape_gym.animation import animate_run
     from landscape_gym.callbacks import LandscapeCallback, LandscapeTensorBoardWriter
-    from landscape_gym.report import write_report
-    from landscape_gym.slicing import policy_landscape
-    from landscape_gym.train_common import save_landscape
+    from landscape_gym.cli.train_common import save_landscape
+    from landscape_gym.grid.slicing import policy_landscape
+    from landscape_gym.runs.animation import animate_run
+    from landscape_gym.runs.report import write_report
 
     torch.set_num_threads(1)
     model = PPO("MlpPolicy", "Pendulum-v1", n_steps=512, batch_size=128, n_epochs=4, seed=0, device="cpu",

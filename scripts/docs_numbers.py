@@ -452,7 +452,7 @@ def findings_curvature(d: dict[str, dict[str, Any]]) -> str:
     return paragraph(
         "The paper computes the pendulum's Hessians with autograd (§3) and suggests eigenvector planes where "
         "computing\n"
-        "eigenvectors is not too expensive (§10.5). `landscape_gym.curvature.top_eigenpairs` needs only "
+        "eigenvectors is not too expensive (§10.5). `landscape_gym.analysis.curvature.top_eigenpairs` needs only "
         "Hessian-vector\n"
         "products, and by central differences of values only an objective that evaluates a batch of points. On the "
         "study's\ncost objectives (kappa_lanczos_vs_dense.png) Lanczos on finite-difference products gives κ to a "

@@ -95,7 +95,7 @@ def run_one(reward_mode: str, action_mode: str, horizon: int, run: int, cfg: Con
 
 
 def _worker_init() -> None:
-    from landscape_gym.threads import pin_threads
+    from landscape_gym.common.threads import pin_threads
 
     pin_threads(1)
 
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from tqdm.auto import tqdm
 
-    from landscape_gym.landscape import atomic_write_bytes
+    from landscape_gym.grid.landscape import atomic_write_bytes
     from landscape_gym.plotting import save_figure
 
     tasks = [(kind, action, horizon, run) for horizon in cfg.horizons for kind, action in FORMULATIONS

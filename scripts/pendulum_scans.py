@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.atomic_files import atomic_write_bytes
+from landscape_gym.common.atomic_files import atomic_write_bytes
+from landscape_gym.common.threads import pin_threads
 from landscape_gym.plotting import curve_figure, save_figure
 from landscape_gym.studies import scans
-from landscape_gym.threads import pin_threads
 
 WEIGHTS = tuple(float(w) for w in np.logspace(-2, 4, 25))
 """Action-cost weights w of the policy scans (four per decade)."""

@@ -118,15 +118,15 @@ def _physics_limit(engine: Any, s0: np.ndarray, actions: np.ndarray, threads: in
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
-    from landscape_gym.threads import pin_threads
+    from landscape_gym.common.threads import pin_threads
 
     pin_threads(1)  # one torch/BLAS thread: the physics threads are the parallelism (see bench_landscape)
     from bench_landscape import policy_actions  # scripts/, this script's folder
     from stable_baselines3 import PPO
 
-    from landscape_gym.directions import random_plane
-    from landscape_gym.env_factory import EnvFactory, deterministic_reset
-    from landscape_gym.landscape import grid_coordinates
+    from landscape_gym.envs.factory import EnvFactory, deterministic_reset
+    from landscape_gym.grid.landscape import grid_coordinates
+    from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
     factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=args.horizon,

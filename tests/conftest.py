@@ -55,7 +55,7 @@ def compose_config():
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from landscape_gym.config import register_configs
+    from landscape_gym.cli.config import register_configs
 
     register_configs()
     GlobalHydra.instance().clear()

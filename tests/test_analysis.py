@@ -14,8 +14,8 @@ from landscape_gym.analysis import (
     kappa_2d_from_slice,
     local_optima,
 )
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic, Rastrigin
 
@@ -75,7 +75,7 @@ def test_quadratic_fit_recovers_the_restricted_hessian():
 
 def test_local_optima_counts():
     f = Rastrigin(2)
-    from landscape_gym.directions import plane_from_directions
+    from landscape_gym.grid.planes import plane_from_directions
 
     plane = plane_from_directions(np.zeros(2), [1.0, 0.0], [0.0, 1.0])
     ls = evaluate(f, plane, extent=2.0, resolution=81)

@@ -16,7 +16,7 @@ TINY = ["env=pendulum", "horizon_s=2", "total_timesteps=128", "algo.n_steps=64",
         "landscape.final_resolution=5", "progress=false"]
 
 
-def run(args: list[str], cwd: Path, module: str = "landscape_gym.app",
+def run(args: list[str], cwd: Path, module: str = "landscape_gym.cli.run",
         check: bool = True) -> subprocess.CompletedProcess:
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
     out = subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, env=env,
@@ -68,9 +68,9 @@ def test_single_run_writes_results_and_tensorboard_landscapes(tmp_path):
     assert "landscape-gym: done in" in log and f"tensorboard --logdir {run_dir}" in log
     # The offline slice of the saved model, finer than the run's.
     sliced = run([str(run_dir / "model.zip"), "--resolution", "5", "--out", str(tmp_path / "offline"),
-                  "--no-progress"], cwd=tmp_path, module="landscape_gym.offline")
+                  "--no-progress"], cwd=tmp_path, module="landscape_gym.cli.slice")
     assert (tmp_path / "offline" / "landscape.png").exists(), sliced.stdout
-    from landscape_gym.landscape import load_landscape
+    from landscape_gym.grid.landscape import load_landscape
 
     assert load_landscape(tmp_path / "offline" / "landscape").values.shape == (5, 5)
 
@@ -107,7 +107,7 @@ def test_multirun_with_two_joblib_jobs(tmp_path):
     # The offline slice of CMA-ES's best trajectory.
     (trajectory,) = sweep.glob("*/trajectory.npz")
     run([str(trajectory), "--resolution", "5", "--out", str(tmp_path / "offline"), "--no-progress"], cwd=tmp_path,
-        module="landscape_gym.offline")
+        module="landscape_gym.cli.slice")
     assert (tmp_path / "offline" / "landscape.npz").exists()
 
 
@@ -127,7 +127,7 @@ def test_a_wrong_value_fails_with_a_message_naming_the_key(tmp_path):
 def test_configs_ship_in_the_wheel(tmp_path, wheel_site):
     site = wheel_site
     env = {**os.environ, "PYTHONPATH": str(site)}
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "experiment=mujoco_smoke", "--cfg", "job"],
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", "experiment=mujoco_smoke", "--cfg", "job"],
                          cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
     assert "id: Hopper-v5" in out.stdout and "ppo: 4096" in out.stdout
     probe = "import landscape_gym.conf as c; print(c.__file__)"
@@ -169,7 +169,7 @@ def test_a_generic_env_is_named_by_its_id_with_its_own_horizon_and_progress_does
 def test_mujoco_settotalmass_notice_is_filtered_once_and_other_mujoco_warnings_still_show(tmp_path):
     code = (
         "import warnings, mujoco, numpy as np\n"
-        "from landscape_gym.app_console import quiet_third_party_noise\n"
+        "from landscape_gym.cli.console import quiet_third_party_noise\n"
         "quiet_third_party_noise(); quiet_third_party_noise()\n"
         "import gymnasium as gym\n"
         "envs = [gym.make('HalfCheetah-v5') for _ in range(3)]\n"

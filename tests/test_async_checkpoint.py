@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.app_resume import trim_event_files
 from landscape_gym.callbacks.background import WORKER_EVENTS_SUFFIX
+from landscape_gym.cli.resume import trim_event_files
 from tests.test_resume import TINY_PPO, assert_same_sb3_run, run, scalar_steps
 
 # Eight slices due (every 64 steps) in the background worker, a checkpoint every 128 steps (every other rollout).
@@ -121,7 +121,7 @@ def _kill_after(args: list[str], run_dir: Path, cwd: Path, wait_for_worker: bool
     the worker wrote a slice to TensorBoard. Returns the step of the checkpoint it left, the steps of the slices in
     flight in it, and the steps the worker had written."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen([sys.executable, "-m", "landscape_gym.app", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
+    proc = subprocess.Popen([sys.executable, "-m", "landscape_gym.cli.run", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     latest = run_dir / "checkpoints" / "latest.json"
     deadline = time.monotonic() + 240
@@ -150,7 +150,7 @@ def _hparams_tags(folder: Path) -> set[str]:
 
 
 def _assert_same_slices(a: Path, b: Path) -> None:
-    from landscape_gym.run_data import load_run
+    from landscape_gym.runs.data import load_run
 
     ra, rb = load_run(a), load_run(b)
     assert rb.steps.tolist() == ra.steps.tolist() == SLICE_STEPS

@@ -28,10 +28,10 @@ import landscape_gym as lg  # registers the pendulum; the public face the LG_ROW
 from landscape_gym import analysis
 from landscape_gym import wrappers as W
 from landscape_gym.cmaes import AskTell, make_budget, run_cmaes
-from landscape_gym.directions import Plane, eigenvector_plane, pca_plane, plane_from_directions, random_plane
 from landscape_gym.engines import EngineChoice, EnvPool, OpenLoop
 from landscape_gym.envs.pendulum import InvertedPendulumEnv, PendulumParams
-from landscape_gym.landscape import evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.landscape import evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.planes import Plane, eigenvector_plane, pca_plane, plane_from_directions, random_plane
 from landscape_gym.objectives.pendulum import PendulumPolicy, PendulumTrajectory
 from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic, Rastrigin
 from landscape_gym.objectives.trajectory import TrajectoryObjective

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.chunk_store import ChunkStore, atomic_write_bytes, fingerprint
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.chunk_store import ChunkStore, atomic_write_bytes, fingerprint
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 
@@ -161,7 +161,7 @@ def test_a_file_where_the_folder_should_be(tmp_path):
 # -- leftovers of killed writes ------------------------------------------------------------------------------
 KILLED_WRITER = textwrap.dedent("""
     import os, sys
-    from landscape_gym import chunk_store
+    from landscape_gym.grid import chunk_store
     os.replace = lambda *a: os._exit(0)  # killed after the temporary file is written, before it is renamed
     chunk_store.atomic_write_bytes(sys.argv[1], b"x" * 1000)
 """)
@@ -221,8 +221,8 @@ def test_retrying_with_the_same_objective_instance_resumes(tmp_path):
 
 SIGKILLED = textwrap.dedent("""
     import sys, time, numpy as np
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
+    from landscape_gym.grid.landscape import evaluate
     from landscape_gym.objectives.base import Objective
 
     class SlowSphere(Objective):

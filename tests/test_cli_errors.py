@@ -22,7 +22,7 @@ from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException
 
-from landscape_gym.config import register_configs, validate
+from landscape_gym.cli.config import register_configs, validate
 
 # (overrides, the key the message must name, a fragment of what is allowed)
 BAD_VALUES = [
@@ -199,7 +199,8 @@ def test_every_option_of_every_group_passes_validate(hydra_module):
 
 
 # -- the command, end to end ------------------------------------------------------------------------------------
-def command(args: list[str], cwd: Path, module: str = "landscape_gym.app", **env: str) -> subprocess.CompletedProcess:
+def command(args: list[str], cwd: Path, module: str = "landscape_gym.cli.run",
+            **env: str) -> subprocess.CompletedProcess:
     full_env = {**os.environ, "MPLBACKEND": "Agg", **env}
     full_env.pop("HYDRA_FULL_ERROR", None) if "HYDRA_FULL_ERROR" not in env else None
     return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True,
@@ -257,7 +258,7 @@ def snapshot(tmp_path_factory) -> Path:
 
 
 def slice_main(argv: list[str], capsys) -> tuple[int, str]:
-    from landscape_gym.offline import main
+    from landscape_gym.cli.slice import main
 
     os.environ.pop("HYDRA_FULL_ERROR", None)
     with pytest.raises(SystemExit) as info:
@@ -273,8 +274,8 @@ def corrupt(folder: Path, name: str, data: bytes) -> Path:
 
 
 def test_slice_of_a_snapshot_folder_without_hydra_config_with_options_in_any_order(snapshot, tmp_path):
-    from landscape_gym.landscape import load_landscape
-    from landscape_gym.offline import _parser, main
+    from landscape_gym.cli.slice import _parser, main
+    from landscape_gym.grid.landscape import load_landscape
 
     args = _parser().parse_intermixed_args(["--resolution", "3", str(snapshot), "landscape.extent=2", "--no-progress"])
     assert (args.resolution, args.checkpoint, args.overrides) == (3, str(snapshot), ["landscape.extent=2"])
@@ -364,11 +365,11 @@ def test_slice_refuses_a_misspelt_override_in_one_line(tmp_path):
             "landscape.final_resolution=null", "progress=false", "landscape.mode=sync", f"hydra.run.dir={run_dir}"]
     assert command(tiny, tmp_path).returncode == 0
     out = command(["--resolution", "3", str(run_dir / "model.zip"), "landscape.extnt=0.5"], tmp_path,
-                  module="landscape_gym.offline")
+                  module="landscape_gym.cli.slice")
     assert out.returncode == 1 and out.stderr.count("\n") == 1, out.stderr
     assert "landscape.extnt" in out.stderr and "Traceback" not in out.stderr
     out = command([str(run_dir / "model.zip"), "landscape.extent=0.5", "--resolution", "3", "--no-progress",
-                   "--out", str(tmp_path / "o")], tmp_path, module="landscape_gym.offline")
+                   "--out", str(tmp_path / "o")], tmp_path, module="landscape_gym.cli.slice")
     assert out.returncode == 0 and (tmp_path / "o" / "landscape.npz").exists(), out.stderr
 
 
@@ -423,7 +424,7 @@ def test_hydra_full_error_shows_the_traceback_of_an_error_found_when_the_env_is_
 
 def run_app(monkeypatch, capsys, tmp_path: Path, error: BaseException, **env: str) -> tuple[int, str, Path]:
     """``landscape-gym`` in this process with its training replaced by ``raise error``: exit code, stderr, run dir."""
-    import landscape_gym.app as app
+    import landscape_gym.cli.run as app
 
     def train(*args, **kwargs):
         raise error
@@ -443,7 +444,7 @@ def run_app(monkeypatch, capsys, tmp_path: Path, error: BaseException, **env: st
 
 
 def test_a_folder_in_use_found_during_the_run_is_one_line(monkeypatch, capsys, tmp_path):
-    from landscape_gym.app_resume import ConfigError
+    from landscape_gym.cli.resume import ConfigError
 
     text = "`hydra.run.dir` /runs/a is in use by a live run: host h, pid 7"
     code, err, _ = run_app(monkeypatch, capsys, tmp_path, ConfigError(text))
@@ -478,7 +479,7 @@ def test_hydra_full_error_raises_a_user_error_of_the_run_as_it_is(monkeypatch, c
 
 
 def test_a_file_system_error_names_its_path_or_the_folder():
-    from landscape_gym.app_console import file_system_message, refused_by_file_system
+    from landscape_gym.cli.console import file_system_message, refused_by_file_system
 
     assert refused_by_file_system(OSError(errno.EROFS, "Read-only file system"))
     assert not refused_by_file_system(OSError(errno.EBADF, "Bad file descriptor"))
@@ -541,7 +542,7 @@ def test_slice_refuses_a_snapshot_model_of_another_algorithm_naming_both(tmp_pat
 def test_slice_of_a_snapshot_records_the_algorithm_of_its_model(tmp_path, capsys):
     import json
 
-    from landscape_gym.offline import main
+    from landscape_gym.cli.slice import main
     from tests.conftest import run_command
 
     folder = snapshot_folder(tmp_path / "step-000000064", tiny_model("A2C", "Pendulum-v1"), "A2C")
@@ -567,15 +568,15 @@ def test_slice_of_a_snapshot_records_the_algorithm_of_its_model(tmp_path, capsys
     ((), {"policy_class": {"__module__": "stable_baselines3.dqn.policies"}, "exploration_fraction": 0.1}),
 ])
 def test_the_algorithm_of_a_saved_model_is_read_from_what_sb3_saved(algorithms, data):
-    from landscape_gym.app_algos import saved_algorithms
+    from landscape_gym.cli.algos import saved_algorithms
 
     assert saved_algorithms(data) == algorithms
 
 
 @pytest.mark.parametrize("algo", ["PPO", "A2C", "SAC", "TD3", "DDPG"])
 def test_every_algorithm_of_the_app_is_told_apart_in_its_own_model_zip(tmp_path, algo):
-    from landscape_gym.app_algos import saved_algorithms
-    from landscape_gym.offline import _saved_data
+    from landscape_gym.cli.algos import saved_algorithms
+    from landscape_gym.cli.slice import _saved_data
 
     tiny_model(algo, "Pendulum-v1").save(tmp_path / "model.zip")
     assert saved_algorithms(_saved_data(tmp_path / "model.zip"))[0] == algo
@@ -615,34 +616,34 @@ def test_slice_refuses_an_out_folder_that_is_a_file_naming_it(pendulum_run, tmp_
 
 # (the command's main, argv, the whole line on stderr); the argv's {tmp} is a fresh folder with a file "a_file".
 BAD_ARGUMENTS = [
-    ("landscape_gym.offline", [], "landscape-gym-slice: error: the following arguments are required: checkpoint "
+    ("landscape_gym.cli.slice", [], "landscape-gym-slice: error: the following arguments are required: checkpoint "
                                   "(--help lists the options)"),
-    ("landscape_gym.offline", ["{tmp}/x.zip", "--resolution", "abc"],
+    ("landscape_gym.cli.slice", ["{tmp}/x.zip", "--resolution", "abc"],
      "landscape-gym-slice: error: argument --resolution: invalid int value: 'abc' (--help lists the options)"),
-    ("landscape_gym.offline", ["{tmp}/x.zip", "--plane", "sideways"],
+    ("landscape_gym.cli.slice", ["{tmp}/x.zip", "--plane", "sideways"],
      "landscape-gym-slice: error: argument --plane: invalid choice: 'sideways' (choose from 'random', 'hessian') "
      "(--help lists the options)"),
-    ("landscape_gym.offline", ["{tmp}/x.zip", "--normalisation", "unit"],
+    ("landscape_gym.cli.slice", ["{tmp}/x.zip", "--normalisation", "unit"],
      "landscape-gym-slice: error: unrecognized arguments: --normalisation unit (did you mean --normalization?) "
      "(--help lists the options)"),
-    ("landscape_gym.offline", ["{tmp}/x.zip", "--resolutoin=5"],
+    ("landscape_gym.cli.slice", ["{tmp}/x.zip", "--resolutoin=5"],
      "landscape-gym-slice: error: unrecognized arguments: --resolutoin=5 (did you mean --resolution?) (--help lists "
      "the options)"),
-    ("landscape_gym.offline", ["{tmp}"], "landscape-gym-slice: error: {tmp} is a folder without a model.zip or "
+    ("landscape_gym.cli.slice", ["{tmp}"], "landscape-gym-slice: error: {tmp} is a folder without a model.zip or "
                                          "trajectory.npz: give a model.zip, a trajectory.npz, a run folder or a "
                                          "snapshot folder (step-<N>/)"),
-    ("landscape_gym.offline", ["{tmp}/a_file"], "landscape-gym-slice: error: {tmp}/a_file: give an SB3 model .zip, "
+    ("landscape_gym.cli.slice", ["{tmp}/a_file"], "landscape-gym-slice: error: {tmp}/a_file: give an SB3 model .zip, "
                                                 "a trajectory .npz or a snapshot folder"),
-    ("landscape_gym.lines_cli", ["sideways"], "landscape-gym-lines: error: argument command: invalid choice: "
+    ("landscape_gym.cli.lines", ["sideways"], "landscape-gym-lines: error: argument command: invalid choice: "
                                               "'sideways' (choose from 'interpolate', 'gradient') (--help lists the "
                                               "options)"),
-    ("landscape_gym.lines_cli", ["interpolate", "{tmp}/a.zip"], "landscape-gym-lines interpolate: error: the following "
+    ("landscape_gym.cli.lines", ["interpolate", "{tmp}/a.zip"], "landscape-gym-lines interpolate: error: the following "
                                                                 "arguments are required: b (--help lists the options)"),
-    ("landscape_gym.lines_cli", ["gradient", "{tmp}/a.zip", "--n", "many"],
+    ("landscape_gym.cli.lines", ["gradient", "{tmp}/a.zip", "--n", "many"],
      "landscape-gym-lines gradient: error: argument --n: invalid int value: 'many' (--help lists the options)"),
-    ("landscape_gym.report", [], "landscape-gym-report: error: the following arguments are required: run_dir (--help "
-                                 "lists the options)"),
-    ("landscape_gym.report", ["{tmp}/a_file"], "landscape-gym-report: error: `path` should be a folder. Received "
+    ("landscape_gym.cli.report", [],
+     "landscape-gym-report: error: the following arguments are required: run_dir (--help lists the options)"),
+    ("landscape_gym.cli.report", ["{tmp}/a_file"], "landscape-gym-report: error: `path` should be a folder. Received "
                                                "'{tmp}/a_file'"),
 ]
 
@@ -661,7 +662,7 @@ def test_a_bad_argument_of_the_other_commands_is_one_line_and_exit_1(tmp_path, c
 
 
 def test_lines_refuses_a_second_checkpoint_of_another_algorithm(pendulum_run, capsys):
-    from landscape_gym.lines_cli import main
+    from landscape_gym.cli.lines import main
     from tests.conftest import run_command
 
     a, b = pendulum_run / "model.zip", pendulum_run / "a2c.zip"
@@ -671,10 +672,10 @@ def test_lines_refuses_a_second_checkpoint_of_another_algorithm(pendulum_run, ca
 
 
 def test_report_refuses_an_output_inside_a_file_naming_it(tmp_path, capsys):
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.cli.report import main
+    from landscape_gym.grid.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-    from landscape_gym.report import main
     from tests.conftest import run_command
 
     f = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
@@ -695,7 +696,7 @@ def test_a_run_folder_hydra_cannot_make_is_one_line_naming_it(tmp_path):
 
 
 def test_a_traceback_of_hydra_is_one_line_only_for_a_path_and_as_it_is_for_anything_else(capsys):
-    from landscape_gym.app_console import one_line_compose_errors
+    from landscape_gym.cli.console import one_line_compose_errors
 
     def hydra_fails(last_line: str) -> str:
         with pytest.raises(SystemExit), one_line_compose_errors("landscape-gym"):
@@ -713,7 +714,7 @@ def test_a_traceback_of_hydra_is_one_line_only_for_a_path_and_as_it_is_for_anyth
 
 
 def test_slice_of_a_cmaes_run_folder_takes_its_trajectory(tmp_path, capsys):
-    from landscape_gym.offline import main
+    from landscape_gym.cli.slice import main
     from tests.conftest import run_command
 
     run = tmp_path / "run"

@@ -11,10 +11,10 @@ from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALA
 
 from landscape_gym.callbacks import CMAESLandscapeHook, LandscapeWarning
 from landscape_gym.cmaes import run_cmaes
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.path_slice import load_path
+from landscape_gym.runs.path_slice import load_path
 
 
 class CountingQuadratic(Objective):

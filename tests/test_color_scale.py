@@ -11,10 +11,10 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 import landscape_gym.plotting as plotting
-from landscape_gym.animation import ANIMATION_NAME, animate_run, animation_bytes, write_animation
-from landscape_gym.color_scale import ColorScale, check_color_limits, value_range
-from landscape_gym.directions import plane_from_directions
-from landscape_gym.landscape import Landscape
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.grid.planes import plane_from_directions
+from landscape_gym.plotting.color_scale import ColorScale, check_color_limits, value_range
+from landscape_gym.runs.animation import ANIMATION_NAME, animate_run, animation_bytes, write_animation
 
 AB = np.linspace(-1.0, 1.0, 3)
 PLANE = plane_from_directions(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))

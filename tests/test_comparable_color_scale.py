@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import landscape_gym.plotting
-from landscape_gym.animation import _scale_and_limits, write_animation
-from landscape_gym.color_scale import DEFAULT_COLOR_LIMITS, ColorLimits, ColorScale
-from landscape_gym.directions import plane_from_directions
-from landscape_gym.landscape import Landscape, load_landscape
+from landscape_gym.grid.landscape import Landscape, load_landscape
+from landscape_gym.grid.planes import plane_from_directions
 from landscape_gym.plotting import ColorMapping, slice_figure
+from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS, ColorLimits, ColorScale
 from landscape_gym.plotting.scales import FLAT_FRACTION, choose_scale, choose_shared_scale, color_coverage
+from landscape_gym.runs.animation import _scale_and_limits, write_animation
 
 PLANE = plane_from_directions(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
 AB = np.linspace(-1.0, 1.0, 9)

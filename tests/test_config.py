@@ -19,11 +19,11 @@ from hydra.errors import ConfigCompositionException, HydraException
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from landscape_gym import app_algos, app_choices
 from landscape_gym.callbacks.background import MODES as SLICE_MODES
 from landscape_gym.callbacks.faults import ON_ERROR
-from landscape_gym.cmaes import VARIANTS
-from landscape_gym.config import (
+from landscape_gym.cli import algos as app_algos
+from landscape_gym.cli import choices as app_choices
+from landscape_gym.cli.config import (
     ALGORITHMS,
     PLANES,
     RUNS,
@@ -34,10 +34,11 @@ from landscape_gym.config import (
     register_configs,
     validate,
 )
-from landscape_gym.directions import NORMALIZATIONS
+from landscape_gym.cli.run_env import env_factory_from_config
+from landscape_gym.cmaes import VARIANTS
 from landscape_gym.engines import ENGINES
-from landscape_gym.env_factory import EnvFactory
-from landscape_gym.run_env import env_factory_from_config
+from landscape_gym.envs.factory import EnvFactory
+from landscape_gym.grid.planes import NORMALIZATIONS
 from landscape_gym.wrappers import exp_reward, pd_control, termination
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -248,7 +249,7 @@ EVERY_WRAPPER = ["env=hopper", "wrappers=[pd,determinism,termination,exp_reward,
 
 def old_stack(env_cfg, w, horizon, seed):
     """The stack as the app built it by hand before the env factory: gym.make at the rate, then the wrappers."""
-    from landscape_gym.env_factory import EnvFactory as Base
+    from landscape_gym.envs.factory import EnvFactory as Base
     from landscape_gym.wrappers import (
         AliveBonus,
         DeterministicReset,
@@ -365,7 +366,7 @@ def test_help_lists_the_options_of_each_group_and_no_schema(tmp_path):
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "--help"], cwd=tmp_path, capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", "--help"], cwd=tmp_path, capture_output=True,
                          text=True, check=True).stdout
     section = out.split("== Configuration groups ==")[1].split("== Config ==")[0]
     groups = dict(line.split(": ", 1) for line in section.splitlines() if ": " in line)

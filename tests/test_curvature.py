@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from landscape_gym.analysis import condition_number, hessian, kappa_2d
-from landscape_gym.curvature import (
+from landscape_gym.analysis.curvature import (
     CurvatureWarning,
     Eigenpairs,
     default_step,
@@ -22,7 +22,7 @@ from landscape_gym.curvature import (
     hvp,
     top_eigenpairs,
 )
-from landscape_gym.directions import eigenvector_plane, random_plane
+from landscape_gym.grid.planes import eigenvector_plane, random_plane
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic

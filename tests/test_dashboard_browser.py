@@ -50,10 +50,10 @@ import pytest
 from matplotlib import colormaps
 
 from landscape_gym.callbacks.tensorboard import LandscapeTensorBoardWriter
-from landscape_gym.color_scale import DEFAULT_COLOR_LIMITS, value_range
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate
+from landscape_gym.grid.landscape import Landscape, evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
+from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS, value_range
 from landscape_gym.plotting.style import CMAP
 from tests.tb_server import free_port, get, stop
 
@@ -420,7 +420,7 @@ def load_with_netlog(page: Path, home: Path) -> tuple[str, NetLog]:
 
 def write_report_run(run_dir: Path) -> Path:
     """A small CMA-ES-like run (saved slices, TensorBoard scalars, a final slice, a config) and its report."""
-    from landscape_gym.report import write_report
+    from landscape_gym.runs.report import write_report
 
     f = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
     plane = random_plane(np.zeros(4), seed=0, normalization="unit")

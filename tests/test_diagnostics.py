@@ -1,4 +1,4 @@
-"""Per-point diagnostics of policy and trajectory landscapes (landscape_gym.diagnostics and its users).
+"""Per-point diagnostics of policy and trajectory landscapes (landscape_gym.objectives.diagnostics and its users).
 
 The episode statistics are checked against numbers derived independently of the rollout code: two tiny envs whose
 episode lengths follow in closed form from the actions (a trap that terminates an open-loop sequence where an
@@ -18,8 +18,11 @@ import numpy as np
 import pytest
 from gymnasium.wrappers import TimeLimit
 
-from landscape_gym.chunk_store import ChunkStore
-from landscape_gym.diagnostics import (
+from landscape_gym.grid.chunk_store import ChunkStore
+from landscape_gym.grid.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.grid.planes import Plane, plane_from_directions, random_plane
+from landscape_gym.objectives.base import Objective
+from landscape_gym.objectives.diagnostics import (
     LABELS,
     POINT_STATISTICS,
     GridStatistics,
@@ -28,9 +31,6 @@ from landscape_gym.diagnostics import (
     split_rows,
     summarize,
 )
-from landscape_gym.directions import Plane, plane_from_directions, random_plane
-from landscape_gym.landscape import Landscape, evaluate, load_landscape
-from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 
 H = 6  # trap horizon
@@ -409,7 +409,7 @@ def test_diagnostics_figure(walk, tmp_path):
 
 
 def test_a_time_budget_keeps_the_diagnostics_of_the_points_it_evaluated(trap, trap_plane):
-    from landscape_gym.slicing import BudgetedObjective, take_slice
+    from landscape_gym.grid.slicing import BudgetedObjective, take_slice
 
     full = evaluate(trap, trap_plane, 1.0, 5, batch_size=5)
     # the deadline has passed: only the row holding the center is evaluated, the other points are NaN

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landscape_gym.directions import eigenvector_plane, pca_plane, random_plane
+from landscape_gym.grid.planes import eigenvector_plane, pca_plane, random_plane
 
 
 @pytest.mark.parametrize("d", [2, 3, 50, 1000])

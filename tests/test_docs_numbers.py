@@ -171,7 +171,7 @@ def test_the_curvature_table_of_analysis_md_matches_a_rerun():
     """analysis.md's dense eigenvalues and finite-difference Lanczos columns, and the bounds findings.md quotes beside
     its generated paragraph, recomputed (the autograd columns and the seconds are not rerun)."""
     from landscape_gym.analysis import hessian
-    from landscape_gym.curvature import top_eigenpairs
+    from landscape_gym.analysis.curvature import top_eigenpairs
     from landscape_gym.objectives.pendulum import PendulumTrajectory
 
     text = (ROOT / "docs" / "analysis.md").read_text()

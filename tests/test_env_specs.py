@@ -13,8 +13,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from landscape_gym.env_factory import EnvFactory, as_env_factory, describe_env_factory
-from landscape_gym.env_specs import factory_from_spec, is_dotted_path
+from landscape_gym.envs.factory import EnvFactory, as_env_factory, describe_env_factory
+from landscape_gym.envs.specs import factory_from_spec, is_dotted_path
 from landscape_gym.wrappers import AliveBonus, DeterministicReset, TargetStateActions
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landscape_gym.directions import random_plane
-from landscape_gym.execution import run_chunks
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.execution import run_chunks
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 
 
@@ -63,7 +63,7 @@ def test_chunks_are_taken_lazily_as_workers_free_up():
 
 
 def test_no_pool_starts_for_no_chunks(monkeypatch):
-    import landscape_gym.execution as execution
+    import landscape_gym.grid.execution as execution
 
     def refuse(*args, **kwargs):
         raise AssertionError("a pool was started for nothing")

@@ -8,8 +8,8 @@ import logging
 import numpy as np
 from omegaconf import OmegaConf
 
-from landscape_gym import train_cmaes, train_common
-from landscape_gym.slicing import EmptySliceError
+from landscape_gym.cli import train_cmaes, train_common
+from landscape_gym.grid.slicing import EmptySliceError
 
 
 def test_an_all_nan_final_slice_is_skipped_with_its_reason(compose_config, tmp_path, monkeypatch, caplog):

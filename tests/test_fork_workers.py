@@ -8,8 +8,8 @@ import textwrap
 
 SCRIPT = textwrap.dedent("""
     import numpy as np
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
+    from landscape_gym.grid.landscape import evaluate
     from landscape_gym.objectives.trajectory import TrajectoryObjective
 
     f = TrajectoryObjective("Hopper-v5", horizon_steps=10, control_hz=20, threads=2)

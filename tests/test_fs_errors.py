@@ -19,11 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym import atomic_files, chunk_store
-from landscape_gym.atomic_files import WriteError, WritePermissionError, atomic_write_bytes, atomic_write_files
-from landscape_gym.chunk_store import ChunkStore
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.common import atomic_files
+from landscape_gym.common.atomic_files import WriteError, WritePermissionError, atomic_write_bytes, atomic_write_files
+from landscape_gym.grid import chunk_store
+from landscape_gym.grid.chunk_store import ChunkStore
+from landscape_gym.grid.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 
 RES, BATCH = 64, 512  # 8 chunks of 512 values: 4 KiB and more each, so a 64 KiB disk fills up half-way

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landscape_gym.directions import Plane
-from landscape_gym.health import (
+from landscape_gym.analysis.health import (
     GRID_HEALTH,
     PROBE_HEALTH,
     grid_health,
@@ -15,7 +14,8 @@ from landscape_gym.health import (
     roughness,
     top_curvature,
 )
-from landscape_gym.landscape import Landscape, evaluate
+from landscape_gym.grid.landscape import Landscape, evaluate
+from landscape_gym.grid.planes import Plane
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 
@@ -169,7 +169,7 @@ def test_bad_input_names_the_argument():
     with pytest.raises(ValueError, match="`objective`"):
         landscape_health(evaluate(f, Plane(center=np.zeros(4), u=np.eye(4)[0], v=np.eye(4)[1], kind="custom"),
                                   resolution=3), probes=("curvature",))
-    with pytest.raises(ValueError, match="`landscape`"):
+    with pytest.raises(TypeError, match="`landscape` should be a landscape_gym Landscape"):
         roughness(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="`n_products`"):
         top_curvature(f, n_products=0)
@@ -178,8 +178,8 @@ def test_bad_input_names_the_argument():
 
 
 def test_hessian_health_reads_the_plane_of_a_black_box():
-    from landscape_gym.curvature import hessian_plane
-    from landscape_gym.health import hessian_health
+    from landscape_gym.analysis.curvature import hessian_plane
+    from landscape_gym.analysis.health import hessian_health
 
     plane = hessian_plane(Quadratic(np.diag([5.0, 2.0, 1.0, 0.25])), method="fd")
     health = hessian_health(plane)

@@ -20,17 +20,20 @@ ROOT = Path(__file__).resolve().parents[1]
 HEAVY: tuple[str, ...] = ("torch", "stable_baselines3", "hydra", "tensorboard", "cma", "mujoco")
 LIGHT_MODULES: tuple[str, ...] = (
     "landscape_gym",
-    "landscape_gym.validation",
-    "landscape_gym.threads",
+    "landscape_gym.common.validation",
+    "landscape_gym.common.threads",
+    "landscape_gym.common.deprecation",
     "landscape_gym.objectives.base",
-    "landscape_gym.directions",
-    "landscape_gym.landscape",
+    "landscape_gym.grid",
+    "landscape_gym.grid.planes",
+    "landscape_gym.grid.landscape",
     "landscape_gym.analysis",
     "landscape_gym.plotting",
-    "landscape_gym.color_scale",
-    "landscape_gym.run_data",
-    "landscape_gym.splines",
-    "landscape_gym.execution",
+    "landscape_gym.plotting.color_scale",
+    "landscape_gym.runs",
+    "landscape_gym.runs.data",
+    "landscape_gym.objectives.splines",
+    "landscape_gym.grid.execution",
 )
 
 

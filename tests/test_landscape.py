@@ -9,8 +9,8 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from landscape_gym.directions import plane_from_directions, random_plane
-from landscape_gym.landscape import Landscape, evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.planes import plane_from_directions, random_plane
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic

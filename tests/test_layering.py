@@ -7,7 +7,7 @@ table". The rules:
 
 1. a module imports only modules of its own layer or of a lower one, at module level or lazily (inside a
    function); inside the core, the same holds for the ordered groups of :data:`LAYERS`;
-2. the foundations (layer 0) import nothing of ``landscape_gym`` but ``landscape_gym.validation`` (which imports
+2. the foundations (layer 0) import nothing of ``landscape_gym`` but ``landscape_gym.common.validation`` (which imports
    nothing of it), not even lazily, and at module level only the standard library and numpy;
 3. the foundations and the core import no training framework or app library (:data:`FRAMEWORKS`) at module
    level; lazily only the adapters listed in :data:`LAZY_FRAMEWORK_USERS` may;
@@ -35,70 +35,27 @@ SOURCES: dict[str, Path] = {
     "landscape_gym.callbacks": ROOT / "callbacks",
 }
 
-# (layer number, group name, name patterns). Lower layers first; the first matching pattern wins, so specific
-# patterns go before general ones. Core groups (layer 1) are ordered too: a group imports only groups above it
-# in this table or itself. Keep docs/architecture.md in step with this table.
+def folder(name: str) -> tuple[str, str]:
+    """The name patterns of a subpackage: the package itself and every module in it."""
+    return f"landscape_gym.{name}", f"landscape_gym.{name}.*"
+
+
+# (layer number, group name, name patterns): one line per folder. Lower layers first; the first matching pattern
+# wins, so specific patterns go before general ones (objectives.base before objectives). Core groups (layer 1) are
+# ordered too: a group imports only groups above it in this table or itself. Keep docs/architecture.md in step.
 LAYERS: list[tuple[float, str, tuple[str, ...]]] = [
-    (0, "foundations", (
-        "landscape_gym.validation",
-        "landscape_gym.threads",
-        "landscape_gym.atomic_files",
-        "landscape_gym.third_party",  # the filter of MuJoCo's C warnings (the commands and the worker process)
-        "landscape_gym.objectives.base",
-    )),
-    (1.0, "core: building blocks", (
-        "landscape_gym",  # the package __init__: registers the envs
-        "landscape_gym.splines",
-        "landscape_gym.directions",
-        "landscape_gym.execution",
-        "landscape_gym.envs", "landscape_gym.envs.*",
-        "landscape_gym.wrappers", "landscape_gym.wrappers.*",
-        "landscape_gym.env_factory",
-        "landscape_gym.env_specs",  # env specs and dotted paths as env factories
-        "landscape_gym.diagnostics",  # per-point episode statistics of a landscape (pure functions of the rollouts)
-    )),
-    (1.1, "core: engines", (
-        "landscape_gym.engines", "landscape_gym.engines.*",
-    )),
-    (1.2, "core: objectives", (
-        "landscape_gym.objectives", "landscape_gym.objectives.*",
-    )),
-    (1.3, "core: grid and readers", (
-        "landscape_gym.landscape",
-        "landscape_gym.chunk_store",  # the grid's chunk store (files, lock, claims)
-        "landscape_gym.analysis",
-        "landscape_gym.plotting", "landscape_gym.plotting.*",
-        "landscape_gym.color_scale",
-        "landscape_gym.run_data",  # a run's files read back as plain data (load_run)
-        "landscape_gym.animation",  # a run's slices as one GIF on one colour scale
-    )),
-    (1.4, "core: drivers", (
-        "landscape_gym.slicing",
-        "landscape_gym.triggers",
-        "landscape_gym.cmaes", "landscape_gym.cmaes.*",
-        "landscape_gym.studies", "landscape_gym.studies.*",
-        "landscape_gym.curvature",  # gradients, Hessian-vector products and Lanczos eigenpairs of any objective
-        "landscape_gym.optimizer_path",  # an optimizer's snapshots projected on a (PCA) plane
-        "landscape_gym.lines",  # 1D slices: checkpoint interpolation, gradient line search, cliffs
-        "landscape_gym.line_files",  # a line and its cliffs saved as .npz/.json/.png
-        "landscape_gym.health",  # a slice's health numbers (κ_2D, optima after blur, roughness, cliffs, curvature)
-        "landscape_gym.path_slice",  # the slice of an optimizer's path plane, with the path projected on it
-    )),
-    (2, "adapters", (
-        "landscape_gym.callbacks", "landscape_gym.callbacks.*",
-    )),
-    (3, "app", (
-        "landscape_gym.app", "landscape_gym.app.*", "landscape_gym.app_*",
-        "landscape_gym.config", "landscape_gym.config.*",
-        "landscape_gym.choices",  # the config's choice Enums, built from the core's constants
-        "landscape_gym.__main__",
-        "landscape_gym.offline",
-        "landscape_gym.lines_cli",  # landscape-gym-lines: checkpoint interpolation and gradient lines of a run
-        "landscape_gym.report",  # landscape-gym-report: a run's offline HTML page
-        "landscape_gym.run_env",
-        "landscape_gym.train", "landscape_gym.train_*", "landscape_gym.train.*",
-        "landscape_gym.cli", "landscape_gym.cli.*",
-    )),
+    (0, "foundations", (*folder("common"), "landscape_gym.objectives.base")),  # shared helpers; the protocol
+    (1.0, "core: envs and wrappers", ("landscape_gym", *folder("envs"), *folder("wrappers"))),  # __init__: the envs
+    (1.1, "core: engines", folder("engines")),
+    (1.2, "core: objectives", folder("objectives")),
+    (1.3, "core: grid", folder("grid")),
+    (1.4, "core: analysis", folder("analysis")),
+    (1.5, "core: plotting", folder("plotting")),
+    (1.6, "core: runs", folder("runs")),
+    (1.7, "core: cmaes", folder("cmaes")),
+    (1.8, "core: studies", folder("studies")),
+    (2, "adapters", folder("callbacks")),
+    (3, "app", folder("cli")),
 ]
 
 # Training frameworks and app libraries: never imported at module level below the adapters.
@@ -111,9 +68,9 @@ LAZY_FRAMEWORK_USERS: dict[str, tuple[str, ...]] = {
     "landscape_gym.objectives.policy": ("stable_baselines3", "sb3_contrib"),
     "landscape_gym.objectives.sb3_*": ("stable_baselines3", "sb3_contrib"),
     # The "ray" execution backend of the landscape grid (an optional extra).
-    "landscape_gym.execution": ("ray",),
+    "landscape_gym.grid.execution": ("ray",),
     # A run's scalars read back from its event files with TensorBoard's own reader (EventAccumulator).
-    "landscape_gym.run_data": ("tensorboard",),
+    "landscape_gym.runs.data": ("tensorboard",),
 }
 # The package __init__ is the public face (`import landscape_gym as lg`): it re-exports names of modules of every
 # layer, each imported on first use (its __getattr__, driven by its `_PUBLIC` table) or for type checkers only, so
@@ -124,20 +81,20 @@ LAZY_REEXPORTS: dict[str, tuple[str, ...]] = {
         "landscape_gym.analysis",
         "landscape_gym.callbacks",
         "landscape_gym.cmaes",
-        "landscape_gym.directions",
-        "landscape_gym.env_factory",
-        "landscape_gym.landscape",
+        "landscape_gym.grid.planes",
+        "landscape_gym.envs.factory",
+        "landscape_gym.grid.landscape",
         "landscape_gym.objectives.base",
         "landscape_gym.objectives.pendulum",
         "landscape_gym.objectives.policy",
         "landscape_gym.objectives.torch_policy",
         "landscape_gym.objectives.trajectory",
         "landscape_gym.plotting",
-        "landscape_gym.run_data",
+        "landscape_gym.runs.data",
     ),
 }
 # The one foundation module the others may import: the argument checks (it imports nothing of the project itself).
-VALIDATION = "landscape_gym.validation"
+VALIDATION = "landscape_gym.common.validation"
 # What the foundations may import at module level besides the standard library.
 FOUNDATION_THIRD_PARTY: tuple[str, ...] = ("numpy",)
 

@@ -1,4 +1,5 @@
-"""1D lines (landscape_gym.lines) and their figure (landscape_gym.plotting.lines), checked on constructed cases.
+"""1D lines (landscape_gym.analysis.lines) and their figure (landscape_gym.plotting.lines), checked on constructed
+cases.
 
 Cliffs on step functions with a known step (position and size exact), none on smooth quadratics, thresholds that
 move the verdict the way they should; interpolation against the closed-form parabola of a quadratic along a
@@ -12,8 +13,8 @@ import json
 import numpy as np
 import pytest
 
-from landscape_gym import lines as lines_module
-from landscape_gym.lines import Cliff, Line, find_cliffs, gradient_line, interpolation_line
+from landscape_gym.analysis import lines as lines_module
+from landscape_gym.analysis.lines import Cliff, Line, find_cliffs, gradient_line, interpolation_line
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic
 

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.lines import Line
-from landscape_gym.lines_cli import gradient_of, main
+from landscape_gym.analysis.lines import Line
+from landscape_gym.cli.lines import gradient_of, main
+from landscape_gym.cli.slice import Checkpoint, open_checkpoint
 from landscape_gym.objectives.base import Objective
-from landscape_gym.offline import Checkpoint, open_checkpoint
 from tests.conftest import run_command
 
 PPO_RUN = ["env=gym", "env.id=Pendulum-v1", "horizon_steps=16", "+algo.policy_kwargs.net_arch=[8]"]
@@ -129,7 +129,7 @@ def test_the_gradient_line_of_a_snapshot_starts_at_the_checkpoints_value(snapsho
 
 
 def test_the_gradient_line_reaches_as_far_as_the_runs_slices_by_default(snapshot, tmp_path, capsys):
-    from landscape_gym.train_common import random_directions
+    from landscape_gym.cli.train_common import random_directions
 
     code, _, err = run_main(["gradient", str(snapshot / "model.zip"), "--n", "3", "--out", str(tmp_path)], capsys)
     assert code == 0, err

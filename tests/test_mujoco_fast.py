@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from landscape_gym.engines import MujocoOpenLoop, OpenLoop, fast_path_support
-from landscape_gym.env_factory import make_env
+from landscape_gym.envs.factory import make_env
 from landscape_gym.objectives.trajectory import TrajectoryObjective
 from landscape_gym.wrappers import AliveBonus, DeterministicReset
 

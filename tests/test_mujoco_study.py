@@ -13,7 +13,7 @@ import pytest
 from omegaconf import OmegaConf
 from PIL import Image
 
-from landscape_gym.config import CMAESConfig
+from landscape_gym.cli.config import CMAESConfig
 from landscape_gym.studies.mujoco import (
     fig18_conclusion,
     load_sweep,
@@ -46,8 +46,8 @@ def write_run(sweep: Path, name: str, steps: list[int], best: list[float], *, en
         (folder / ".hydra").mkdir()
         (folder / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(config)))
     if landscape:
-        from landscape_gym.directions import random_plane
-        from landscape_gym.landscape import Landscape
+        from landscape_gym.grid.landscape import Landscape
+        from landscape_gym.grid.planes import random_plane
 
         ab = np.linspace(-1.0, 1.0, 5)
         values = -(ab[:, None] ** 2 + 3 * ab[None, :] ** 2) + best[-1]
@@ -218,7 +218,7 @@ def test_contradicting_knot_settings_are_refused_naming_the_keys(algo, keys):
 
 
 def test_a_spline_run_records_its_knots_and_method_in_the_summary(tmp_path, compose_config):
-    from landscape_gym.app import train
+    from landscape_gym.cli.run import train
 
     cfg = OmegaConf.to_object(compose_config("config", overrides=[
         "env=pendulum", "algo=cmaes_spline", "horizon_s=2", "total_timesteps=400", "landscape.resolution=3",
@@ -230,7 +230,7 @@ def test_a_spline_run_records_its_knots_and_method_in_the_summary(tmp_path, comp
 
 
 def test_a_spline_run_with_both_knot_settings_is_refused(tmp_path, compose_config):
-    from landscape_gym.app import train
+    from landscape_gym.cli.run import train
 
     cfg = OmegaConf.to_object(compose_config("config", overrides=[
         "env=pendulum", "algo=cmaes_spline", "algo.n_knots=5", "horizon_s=2", "total_timesteps=400",

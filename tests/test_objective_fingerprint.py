@@ -49,7 +49,7 @@ def _pendulum(cls_name: str, **kwargs) -> Objective:
 
 
 def _stack(bonus: float) -> object:
-    from landscape_gym.env_factory import EnvFactory, WrapperSpec, deterministic_reset
+    from landscape_gym.envs.factory import EnvFactory, WrapperSpec, deterministic_reset
 
     return EnvFactory(PENDULUM_ID, wrappers=(deterministic_reset(0),
                                              WrapperSpec("landscape_gym.wrappers:AliveBonus", {"bonus": bonus})))

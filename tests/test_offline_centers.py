@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 
 COMMON = ["env=pendulum", "horizon_s=2", "landscape.resolution=3", "landscape.slices=2", "landscape.final_resolution=5",
           "progress=false"]
@@ -25,7 +25,7 @@ PPO = ["total_timesteps=128", "algo.n_steps=64", "algo.batch_size=32", "algo.n_e
        "+algo.policy_kwargs.net_arch=[8]"]
 
 
-def _run(args: list[str], cwd: Path, module: str = "landscape_gym.app") -> None:
+def _run(args: list[str], cwd: Path, module: str = "landscape_gym.cli.run") -> None:
     out = subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, timeout=600,
                          env={**os.environ, "HYDRA_FULL_ERROR": "0"})
     assert out.returncode == 0, f"exit {out.returncode}\n{out.stdout}\n{out.stderr[-4000:]}"
@@ -50,7 +50,7 @@ def test_a_ppo_runs_slices_name_the_policy_and_its_checkpoint(tmp_path):
     assert _dpi(run_dir / "final_landscape.png") >= 200
 
     _run([str(run_dir / "model.zip"), "--resolution", "3", "--out", str(tmp_path / "offline"), "--no-progress"],
-         cwd=tmp_path, module="landscape_gym.offline")
+         cwd=tmp_path, module="landscape_gym.cli.slice")
     offline = load_landscape(tmp_path / "offline" / "landscape")
     assert offline.metadata["center"] == "checkpoint" and offline.values.shape == (3, 3)
     assert _dpi(tmp_path / "offline" / "landscape.png") >= 200
@@ -66,15 +66,15 @@ def test_a_cmaes_runs_slices_name_the_mean_the_optimum_and_its_checkpoint(tmp_pa
     assert _dpi(run_dir / "final_landscape.png") >= 200
 
     _run([str(run_dir / "trajectory.npz"), "--resolution", "3", "--out", str(tmp_path / "offline"), "--no-progress"],
-         cwd=tmp_path, module="landscape_gym.offline")
+         cwd=tmp_path, module="landscape_gym.cli.slice")
     offline = load_landscape(tmp_path / "offline" / "landscape")
     assert offline.metadata["center"] == "checkpoint" and np.isfinite(offline.values).all()
 
 
 def test_save_landscape_writes_the_figure_at_200_dpi_with_the_center_named(tmp_path):
+    from landscape_gym.cli.train_common import save_landscape
+    from landscape_gym.grid.slicing import trajectory_landscape
     from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-    from landscape_gym.slicing import trajectory_landscape
-    from landscape_gym.train_common import save_landscape
 
     f = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
     ls = trajectory_landscape(f, f.center, resolution=5, center_name="optimum")
@@ -94,6 +94,6 @@ def test_an_offline_slice_of_a_spline_run_with_knots_per_second(tmp_path):
     knots = json.loads((run_dir / "summary.json").read_text())["n_knots"]
     assert knots == 2 * 4 + 1  # horizon_s=2 at 4 knots per second
     _run([str(run_dir / "trajectory.npz"), "--resolution", "3", "--out", str(tmp_path / "offline"), "--no-progress"],
-         cwd=tmp_path, module="landscape_gym.offline")
+         cwd=tmp_path, module="landscape_gym.cli.slice")
     offline = load_landscape(tmp_path / "offline" / "landscape")
     assert offline.plane.dim == knots * 1 and np.isfinite(offline.values).all()  # the pendulum: one action

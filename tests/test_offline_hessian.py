@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.curvature import CurvatureWarning
-from landscape_gym.landscape import load_landscape
+from landscape_gym.analysis.curvature import CurvatureWarning
+from landscape_gym.cli.slice import main
+from landscape_gym.cli.train_common import hessian_text, plane_slice, random_directions
+from landscape_gym.grid.landscape import load_landscape
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.offline import main
-from landscape_gym.train_common import hessian_text, plane_slice, random_directions
 from tests.conftest import run_command
 from tests.test_lines_cli import cmaes_run, snapshot  # noqa: F401  (fixtures)
 
@@ -140,7 +140,7 @@ def test_slice_of_a_trajectory_on_its_hessian_plane(cmaes_run, tmp_path, capsys)
 
 
 def test_a_curvature_warning_is_printed_by_the_command(cmaes_run, tmp_path, capsys, monkeypatch):  # noqa: F811
-    import landscape_gym.curvature as curvature
+    import landscape_gym.analysis.curvature as curvature
 
     real = curvature.hessian_plane
 
@@ -170,7 +170,7 @@ def test_slice_refuses_bad_hessian_options_naming_them(snapshot, capsys, argv, k
 def test_the_landscape_fields_compose_validate_and_refuse_bad_values(compose_config):
     from hydra.errors import ConfigCompositionException
 
-    from landscape_gym.config import validate
+    from landscape_gym.cli.config import validate
 
     cfg = compose_config("config")
     assert (cfg.landscape.plane, list(cfg.landscape.health), cfg.landscape.path) == ("random", [], True)
@@ -198,7 +198,7 @@ def tiny_cfg(compose_config, *overrides: str):
 
 def test_the_sb3_callback_gets_plane_health_and_path(compose_config, monkeypatch, tmp_path):
     import landscape_gym.callbacks as callbacks
-    from landscape_gym.train_sb3 import _landscape_callback
+    from landscape_gym.cli.train_sb3 import _landscape_callback
 
     got: dict = {}
 
@@ -217,8 +217,8 @@ def test_the_final_slice_of_a_ppo_run_on_the_hessian_plane(compose_config, tmp_p
     import torch
     from stable_baselines3 import PPO
 
-    from landscape_gym.run_env import env_factory_from_config
-    from landscape_gym.train_sb3 import _final_slice
+    from landscape_gym.cli.run_env import env_factory_from_config
+    from landscape_gym.cli.train_sb3 import _final_slice
 
     torch.set_num_threads(1)
     cfg = tiny_cfg(compose_config, "landscape.plane=hessian")

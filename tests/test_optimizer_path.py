@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from landscape_gym.directions import Plane, plane_from_directions, random_plane
-from landscape_gym.landscape import Landscape, grid_coordinates
-from landscape_gym.optimizer_path import PathProjection, path_extent, path_plane, project_path
+from landscape_gym.analysis.optimizer_path import PathProjection, path_extent, path_plane, project_path
+from landscape_gym.grid.landscape import Landscape, grid_coordinates
+from landscape_gym.grid.planes import Plane, plane_from_directions, random_plane
 from landscape_gym.plotting import path_figure, path_image, save_figure
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landscape_gym.directions import random_plane
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.path_slice import PATH_FILES, analyze_path, load_path, save_path, slice_path
+from landscape_gym.runs.path_slice import PATH_FILES, analyze_path, load_path, save_path, slice_path
 
 
 def _spiral(d: int = 6, n: int = 9) -> np.ndarray:

@@ -12,7 +12,7 @@ import landscape_gym  # noqa: F401  (registers the env)
 from landscape_gym.analysis import condition_number, hessian
 from landscape_gym.envs import PENDULUM_ID
 from landscape_gym.objectives.pendulum import PendulumPolicy, PendulumTrajectory
-from landscape_gym.splines import catmull_rom_matrix
+from landscape_gym.objectives.splines import catmull_rom_matrix
 
 DT, L, G = 0.1, 0.2, 0.981
 

@@ -10,8 +10,8 @@ import pytest
 from matplotlib.colors import LogNorm, SymLogNorm
 from PIL import Image
 
-from landscape_gym.directions import plane_from_directions
-from landscape_gym.landscape import Landscape
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.grid.planes import plane_from_directions
 from landscape_gym.plotting import (
     Band,
     ColorMapping,

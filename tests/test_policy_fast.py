@@ -11,10 +11,10 @@ import torch
 from stable_baselines3 import PPO, SAC
 
 import landscape_gym  # noqa: F401  (registers the pendulum)
-from landscape_gym.directions import random_plane
 from landscape_gym.engines import EnvPool, MujocoClosedLoop, observations
-from landscape_gym.env_factory import EnvFactory, deterministic_reset
-from landscape_gym.landscape import evaluate
+from landscape_gym.envs.factory import EnvFactory, deterministic_reset
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.policy import SB3PolicyObjective
 
 

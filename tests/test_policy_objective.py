@@ -12,9 +12,9 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import landscape_gym  # noqa: F401  (registers the pendulum)
-from landscape_gym.directions import random_plane
 from landscape_gym.engines import EnvPool
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.policy import SB3PolicyObjective
 from landscape_gym.objectives.sb3_actor import actor_parameters
 from landscape_gym.wrappers import DeterministicReset

@@ -18,8 +18,8 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates, load_landscape
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.base import Objective
 
 SETTINGS = settings(derandomize=True, max_examples=40, deadline=None,

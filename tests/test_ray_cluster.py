@@ -43,8 +43,8 @@ DRIVER = f'''
 import hashlib, json, os, sys, time
 import numpy as np
 import ray
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
+from landscape_gym.grid.landscape import evaluate
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.trajectory import TrajectoryObjective
 
@@ -249,7 +249,7 @@ def test_the_ray_launcher_config_connects_to_a_running_cluster():
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from landscape_gym.config import register_configs
+    from landscape_gym.cli.config import register_configs
 
     register_configs()
     GlobalHydra.instance().clear()
@@ -280,7 +280,7 @@ def test_a_landscape_on_two_nodes_equals_the_in_process_one(cluster, tmp_path):
 def test_a_hydra_sweep_through_the_ray_launcher_runs_its_jobs_on_both_nodes(cluster, tmp_path):
     pytest.importorskip("hydra_plugins.hydra_ray_launcher")
     sweep = tmp_path / "sweep"
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "-m", "hydra/launcher=ray_cluster",
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", "-m", "hydra/launcher=ray_cluster",
                           f"hydra.launcher.ray.init.address={cluster.address}", *TINY_SWEEP,
                           f"hydra.sweep.dir={sweep}"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]

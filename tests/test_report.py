@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 
 from landscape_gym.callbacks.tensorboard import LandscapeTensorBoardWriter
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.cli.report import main
+from landscape_gym.grid.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.report import DATA_ID, REPORT_NAME, main, run_colors, write_report
+from landscape_gym.runs.report import DATA_ID, REPORT_NAME, run_colors, write_report
 
 F = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
 PLANE = random_plane(np.zeros(4), seed=0, normalization="unit")

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.app_resume import ConfigError, RunFolder, drop_numbered_after, dumps_live, loads_live
+from landscape_gym.cli.resume import ConfigError, RunFolder, drop_numbered_after, dumps_live, loads_live
 from landscape_gym.cmaes import RunState, run_cmaes
 from landscape_gym.objectives.base import Objective
 
@@ -159,7 +159,7 @@ TINY_CMAES = ["env=pendulum", "horizon_s=2", "total_timesteps=4000", "algo=cmaes
 
 def run(args: list[str], run_dir: Path, cwd: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
                          env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     return out
@@ -168,7 +168,7 @@ def run(args: list[str], run_dir: Path, cwd: Path) -> subprocess.CompletedProces
 def run_and_kill(args: list[str], run_dir: Path, cwd: Path) -> int:
     """Start the command, SIGKILL it (with its children) right after its first checkpoint; that checkpoint's step."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen([sys.executable, "-m", "landscape_gym.app", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
+    proc = subprocess.Popen([sys.executable, "-m", "landscape_gym.cli.run", *args, f"hydra.run.dir={run_dir}"], cwd=cwd,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     latest = run_dir / "checkpoints" / "latest.json"
     deadline = time.monotonic() + 240

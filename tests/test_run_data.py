@@ -11,12 +11,12 @@ import pytest
 import yaml
 
 import landscape_gym
-from landscape_gym import run_data
 from landscape_gym.callbacks.tensorboard import TAG_DESCRIPTIONS, LandscapeTensorBoardWriter
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate
+from landscape_gym.grid.landscape import Landscape, evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.run_data import find_runs, load_run
+from landscape_gym.runs import data as run_data
+from landscape_gym.runs.data import find_runs, load_run
 
 F = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
 PLANE = random_plane(np.zeros(4), seed=0, normalization="unit")

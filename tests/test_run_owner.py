@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landscape_gym.app_resume import ConfigError, RunFolder
 from landscape_gym.callbacks.run_folder import FolderInUseError, FolderOwner, claim_folder
+from landscape_gym.cli.resume import ConfigError, RunFolder
 
 HOLD = textwrap.dedent("""
     import sys, time
     from pathlib import Path
-    from landscape_gym.app_resume import RunFolder
+    from landscape_gym.cli.resume import RunFolder
     from landscape_gym.callbacks.run_folder import FolderOwner
     folder, kind = Path(sys.argv[1]), sys.argv[2]
     if kind == "run":

@@ -340,8 +340,8 @@ def test_stochastic_evaluation_on_the_generic_path_repeats():
 
 # -- snapshots, pickled copies, the chunk store ----------------------------------------------------------------------
 def test_a_pickled_copy_follows_snapshot_states_and_the_chunk_store_resumes(tmp_path):
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
 
     torch.manual_seed(0)
     model = PPO("CnnPolicy", small_image_env(), policy_kwargs=TINY_KW, n_steps=32, batch_size=32, n_epochs=1,
@@ -380,7 +380,7 @@ def _dqn():
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_dqn_training_is_bit_identical_with_and_without_the_callback(mode, tmp_path):
     from landscape_gym.callbacks import LandscapeCallback
-    from landscape_gym.landscape import load_landscape
+    from landscape_gym.grid.landscape import load_landscape
 
     steps = 200
     torch.manual_seed(123)
@@ -413,7 +413,7 @@ def test_dqn_training_is_bit_identical_with_and_without_the_callback(mode, tmp_p
 
 def test_the_callback_slices_a_cnn_ppo_the_same_in_both_modes(tmp_path):
     from landscape_gym.callbacks import LandscapeCallback
-    from landscape_gym.landscape import load_landscape
+    from landscape_gym.grid.landscape import load_landscape
 
     values = {}
     for mode in ("sync", "async"):

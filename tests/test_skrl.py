@@ -31,7 +31,7 @@ from skrl.trainers.torch import StepTrainer  # noqa: E402
 
 from landscape_gym.callbacks import LandscapeLogger  # noqa: E402
 from landscape_gym.callbacks.skrl import SkrlPolicy  # noqa: E402
-from landscape_gym.directions import random_plane  # noqa: E402
+from landscape_gym.grid.planes import random_plane  # noqa: E402
 from landscape_gym.objectives.torch_policy import TorchPolicyObjective  # noqa: E402
 
 HORIZON = 30

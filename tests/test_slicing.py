@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from landscape_gym import slicing
-from landscape_gym.directions import Plane, random_plane
-from landscape_gym.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.grid import slicing
+from landscape_gym.grid.landscape import Landscape, evaluate, load_landscape
+from landscape_gym.grid.planes import Plane, random_plane
+from landscape_gym.grid.slicing import BudgetedObjective, SliceResult, take_slice, trajectory_landscape
 from landscape_gym.objectives.base import Objective
-from landscape_gym.slicing import BudgetedObjective, SliceResult, take_slice, trajectory_landscape
 
 
 class NoisySphere(Objective):

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from landscape_gym.callbacks.slice_spec import load_plane_record
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import load_landscape
-from landscape_gym.offline import main as slice_main
-from landscape_gym.run_data import load_run
+from landscape_gym.cli.slice import main as slice_main
+from landscape_gym.grid.landscape import load_landscape
+from landscape_gym.grid.planes import random_plane
+from landscape_gym.runs.data import load_run
 
 pytestmark = pytest.mark.slow  # two tiny training runs and a dozen slices: about a minute
 
@@ -88,7 +88,7 @@ def test_a_ppo_snapshot_keeps_its_plane_as_logged(ppo_run):
 
 
 def _shapes(folder: Path) -> list[tuple[int, ...]]:
-    from landscape_gym.offline import open_checkpoint
+    from landscape_gym.cli.slice import open_checkpoint
 
     with open_checkpoint(folder) as ck:
         return ck.objective.shapes
@@ -116,7 +116,7 @@ def test_a_finer_ppo_reslice_holds_the_logged_points(ppo_run, tmp_path, capsys):
 
 
 def test_the_title_names_run_step_and_plane(ppo_run, tmp_path, capsys, monkeypatch):
-    import landscape_gym.offline as offline
+    import landscape_gym.cli.slice as offline
 
     titles = []
     monkeypatch.setattr(offline, "save_landscape",
@@ -213,8 +213,8 @@ def _app(args: list[str], cwd: Path) -> None:
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", *args], cwd=cwd, capture_output=True, text=True,
-                         timeout=600, env={**os.environ, "HYDRA_FULL_ERROR": "0"})
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", *args], cwd=cwd, capture_output=True,
+                         text=True, timeout=600, env={**os.environ, "HYDRA_FULL_ERROR": "0"})
     assert out.returncode == 0, f"exit {out.returncode}\n{out.stdout}\n{out.stderr[-4000:]}"
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from landscape_gym.splines import catmull_rom_matrix, knot_times
+from landscape_gym.objectives.splines import catmull_rom_matrix, knot_times
 
 
 @pytest.mark.parametrize(("n_knots", "n_steps"), [(2, 2), (3, 5), (4, 10), (5, 17), (7, 100), (100, 100)])

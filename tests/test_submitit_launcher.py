@@ -21,7 +21,7 @@ def test_the_slurm_launcher_composes_with_its_resources():
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from landscape_gym.config import register_configs
+    from landscape_gym.cli.config import register_configs
 
     register_configs()
     GlobalHydra.instance().clear()
@@ -43,7 +43,7 @@ def test_the_slurm_launcher_composes_with_its_resources():
 @pytest.mark.slow
 def test_a_sweep_through_submitit_local_finishes_both_jobs(tmp_path):
     sweep = tmp_path / "sweep"
-    out = subprocess.run([sys.executable, "-m", "landscape_gym.app", "-m", "hydra/launcher=submitit_local",
+    out = subprocess.run([sys.executable, "-m", "landscape_gym.cli.run", "-m", "hydra/launcher=submitit_local",
                           "hydra.launcher.timeout_min=5", *TINY_SWEEP, f"hydra.sweep.dir={sweep}"],
                          cwd=tmp_path, capture_output=True, text=True, timeout=400)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]

@@ -35,10 +35,10 @@ from landscape_gym.callbacks.tensorboard import (
     describe,
 )
 from landscape_gym.callbacks.tensorboard_tags import custom_scalars_charts
-from landscape_gym.color_scale import value_range
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
+from landscape_gym.plotting.color_scale import value_range
 from tests.tb_server import free_port, get, stop
 
 pytest.importorskip("tensorboard")

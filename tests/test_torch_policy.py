@@ -382,8 +382,8 @@ def test_the_stacked_path_is_refused_where_it_cannot_replicate_the_module():
 
 # -- the grid -----------------------------------------------------------------------------------------------------
 def test_a_grid_of_the_point_mass_is_the_closed_form_and_resumes_from_its_chunks(tmp_path):
-    from landscape_gym.directions import Plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.landscape import evaluate
+    from landscape_gym.grid.planes import Plane
 
     f = TorchPolicyObjective(nn.Linear(1, 1).double(), point_mass, output="action", max_steps=4)
     center = np.array([-0.5, 0.1])

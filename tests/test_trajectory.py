@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import landscape_gym  # noqa: F401  (registers the pendulum)
-from landscape_gym.env_factory import frame_skip_for, make_env
+from landscape_gym.envs.factory import frame_skip_for, make_env
 from landscape_gym.objectives.pendulum import PendulumTrajectory
+from landscape_gym.objectives.splines import catmull_rom_matrix
 from landscape_gym.objectives.trajectory import TrajectoryObjective
-from landscape_gym.splines import catmull_rom_matrix
 from landscape_gym.wrappers import DeterministicReset, TargetStateActions
 
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
@@ -177,7 +177,7 @@ def test_control_hz_mismatch_with_a_callable():
 
 
 def test_pd_wrapper_stack_of_an_env_id_and_of_a_user_factory():
-    from landscape_gym.env_factory import EnvFactory
+    from landscape_gym.envs.factory import EnvFactory
 
     pd = {"kp": 2.0, "kd": 0.1}
     f = TrajectoryObjective("Hopper-v5", horizon_steps=4, control_hz=20, parameterization="pd", pd_kwargs=pd)

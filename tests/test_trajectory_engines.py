@@ -47,7 +47,7 @@ class _EngineThreads:
 
 @pytest.mark.parametrize("env_id", ["Hopper-v5", "HalfCheetah-v5"])
 def test_forked_workers_use_one_physics_thread_each(env_id):
-    from landscape_gym.execution import run_chunks
+    from landscape_gym.grid.execution import run_chunks
 
     f = TrajectoryObjective(env_id, horizon_steps=5, control_hz=20, engine="mujoco")
     X = np.zeros((2, f.dim))
@@ -118,7 +118,7 @@ def test_engine_choice_is_pickled_without_its_engine_and_checks_its_arguments():
     import pickle
 
     from landscape_gym.engines import EngineChoice
-    from landscape_gym.env_factory import EnvFactory, deterministic_reset
+    from landscape_gym.envs.factory import EnvFactory, deterministic_reset
 
     make = EnvFactory("Hopper-v5", control_hz=20, wrappers=(deterministic_reset(),))
     choice = EngineChoice("auto", make, threads=1)

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from landscape_gym.triggers import EveryN
+from landscape_gym.common.triggers import EveryN
 
 
 def _fired(trigger: EveryN, steps) -> list[int]:

@@ -21,8 +21,8 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="re
 
 PARENT = textwrap.dedent("""
     import os, sys, time, numpy as np
-    from landscape_gym.directions import random_plane
-    from landscape_gym.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
+    from landscape_gym.grid.landscape import evaluate
     from landscape_gym.objectives.base import Objective
 
     class Sleepy(Objective):
@@ -39,7 +39,7 @@ PARENT = textwrap.dedent("""
 
 WATCHED_CHILD = textwrap.dedent("""
     import multiprocessing, os, sys, time
-    from landscape_gym.execution import _watch_parent
+    from landscape_gym.grid.execution import _watch_parent
 
     def child():
         _watch_parent(os.getppid(), interval=0.1)  # the watchdog alone, no death signal
@@ -89,7 +89,7 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_died(tmp_path):
 
 
 def test_the_death_signal_is_set_in_a_worker():
-    script = ("from landscape_gym.execution import _set_parent_death_signal; import ctypes, ctypes.util; "
+    script = ("from landscape_gym.grid.execution import _set_parent_death_signal; import ctypes, ctypes.util; "
               "assert _set_parent_death_signal(); libc = ctypes.CDLL(ctypes.util.find_library('c')); "
               "sig = ctypes.c_int(); libc.prctl(2, ctypes.byref(sig), 0, 0, 0); print(sig.value)")  # PR_GET_PDEATHSIG
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60, check=True)

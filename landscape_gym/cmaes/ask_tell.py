@@ -16,7 +16,7 @@ Randomness. pycma draws its samples from ``numpy.random`` unless given a ``randn
 from a private ``numpy.random.Generator(PCG64(seed))`` passed as ``randn``, so two runs with the same seed are
 identical whatever the global generator's state. pycma seeds the global generator only when it samples from it,
 so the ``seed`` option it is given has no effect; the caller still restores the global state after a run
-(:func:`landscape_gym.threads.preserved_numpy_rng`).
+(:func:`landscape_gym.common.threads.preserved_numpy_rng`).
 """
 
 from __future__ import annotations
@@ -27,7 +27,14 @@ from typing import Any
 import numpy as np
 
 from landscape_gym.cmaes.state import CovarianceFactors, frozen_array
-from landscape_gym.validation import check_array, check_choice, check_int, check_mapping, check_number, check_seed
+from landscape_gym.common.validation import (
+    check_array,
+    check_choice,
+    check_int,
+    check_mapping,
+    check_number,
+    check_seed,
+)
 
 __all__ = ["RESERVED_OPTIONS", "VARIANTS", "AskTell", "StandardNormal", "cma_options", "check_options",
            "to_minimized"]

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from landscape_gym.validation import check_int
+from landscape_gym.common.validation import check_int
 
 __all__ = ["Budget", "exhausted", "make_budget"]
 

@@ -28,10 +28,10 @@ import numpy as np
 from landscape_gym.cmaes.ask_tell import VARIANTS, AskTell, check_options
 from landscape_gym.cmaes.budgets import Budget, exhausted, make_budget
 from landscape_gym.cmaes.state import HISTORY_KEYS, CMAResult, GenerationState, frozen_array, history_arrays
+from landscape_gym.common.threads import preserved_numpy_rng, single_threaded
+from landscape_gym.common.validation import check_array, check_bool, check_choice, check_number, check_seed
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.torch_objective import TorchObjective
-from landscape_gym.threads import preserved_numpy_rng, single_threaded
-from landscape_gym.validation import check_array, check_bool, check_choice, check_number, check_seed
 
 __all__ = ["Hook", "RunState", "run_cmaes"]
 

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.common.validation import check_choice, check_int
 from landscape_gym.objectives.base import Objective
-from landscape_gym.validation import check_choice, check_int
 
 __all__ = ["HISTORY_KEYS", "CMAResult", "CovarianceFactors", "GenerationState", "frozen_array", "history_arrays"]
 

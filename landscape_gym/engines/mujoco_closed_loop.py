@@ -34,9 +34,9 @@ from typing import Any, cast
 import gymnasium as gym
 import numpy as np
 
+from landscape_gym.common.threads import default_threads
 from landscape_gym.engines.mujoco_model import StepReward, observations, supported_env, time_limit
 from landscape_gym.engines.protocol import Controller, RolloutResult, check_rollout, episode_seeds
-from landscape_gym.threads import default_threads
 
 __all__ = ["MujocoClosedLoop"]
 
@@ -81,7 +81,7 @@ class MujocoClosedLoop:
 
     Example:
         >>> import numpy as np
-        >>> from landscape_gym.env_factory import EnvFactory, deterministic_reset
+        >>> from landscape_gym.envs.factory import EnvFactory, deterministic_reset
         >>> loop = MujocoClosedLoop(EnvFactory("Hopper-v5", control_hz=20, wrappers=(deterministic_reset(),)),
         ...                         threads=1)
         >>> res = loop.rollout(2, lambda obs, t: np.zeros((2, 3)), max_steps=10, seed=0)

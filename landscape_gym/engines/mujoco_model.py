@@ -42,8 +42,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from landscape_gym.threads import default_threads
-from landscape_gym.validation import check_callable, check_int
+from landscape_gym.common.threads import default_threads
+from landscape_gym.common.validation import check_callable, check_int
 
 __all__ = [
     "SUPPORTED_ENVS",
@@ -208,7 +208,7 @@ def time_limit(env: gym.Env) -> int | None:
 def supported_env(make_env: Callable[[], gym.Env], threads: int | None, engine: str) -> tuple[gym.Env, int]:
     """A fresh env from ``make_env`` that the MuJoCo engines support, and the thread count to use.
 
-    ``threads`` ``None`` means :func:`~landscape_gym.threads.default_threads` (all cores, 1 inside a worker).
+    ``threads`` ``None`` means :func:`~landscape_gym.common.threads.default_threads` (all cores, 1 inside a worker).
     """
     threads = check_int(threads, "threads", low=1, optional=True)
     check_callable(make_env, "make_env", "a zero-argument callable returning a gymnasium.Env")

@@ -27,9 +27,9 @@ from typing import Any, cast
 import gymnasium as gym
 import numpy as np
 
+from landscape_gym.common.threads import default_threads
 from landscape_gym.engines.mujoco_model import StepReward, supported_env, time_limit
 from landscape_gym.engines.protocol import Controller, OpenLoop, RolloutResult, check_rollout, episode_seeds
-from landscape_gym.threads import default_threads
 
 __all__ = ["MujocoOpenLoop"]
 
@@ -53,7 +53,7 @@ class MujocoOpenLoop:
     Example:
         >>> import numpy as np
         >>> from landscape_gym.engines import OpenLoop
-        >>> from landscape_gym.env_factory import make_env
+        >>> from landscape_gym.envs.factory import make_env
         >>> engine = MujocoOpenLoop(lambda: make_env("Hopper-v5", control_hz=20), threads=1)
         >>> res = engine.rollout(2, OpenLoop(np.zeros((2, 10, 3))), max_steps=10)
         >>> res.lengths.tolist(), bool(res.returns[0] == res.returns[1])

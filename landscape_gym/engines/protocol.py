@@ -29,7 +29,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from landscape_gym.validation import check_array, check_callable, check_int, check_seed
+from landscape_gym.common.validation import check_array, check_callable, check_int, check_seed
 
 __all__ = ["Controller", "OpenLoop", "RolloutEngine", "RolloutResult", "check_rollout", "episode_seeds"]
 

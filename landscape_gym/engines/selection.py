@@ -8,7 +8,7 @@ Holds:
 - :class:`EngineChoice`: what an objective holds: the chosen engine's ``name`` (``"generic"`` or ``"mujoco"``),
   the ``reason``, and the engine itself, created on the first :meth:`EngineChoice.get` and released by
   :meth:`EngineChoice.close`. A pickled copy (a worker process of the ``"processes"`` or ``"ray"`` backends of
-  :func:`landscape_gym.landscape.evaluate`) leaves the engine behind and builds its own on first use.
+  :func:`landscape_gym.grid.landscape.evaluate`) leaves the engine behind and builds its own on first use.
 
 Which engine: ``"generic"`` is :class:`~landscape_gym.engines.env_pool.EnvPool` (any env). ``"mujoco"`` is
 :class:`~landscape_gym.engines.mujoco_closed_loop.MujocoClosedLoop`, or, for an open-loop controller on an env
@@ -25,8 +25,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from landscape_gym.common.validation import check_callable, check_choice, check_int
 from landscape_gym.engines.protocol import RolloutEngine
-from landscape_gym.validation import check_callable, check_choice, check_int
 
 __all__ = ["ENGINES", "EngineChoice"]
 
@@ -54,7 +54,7 @@ class EngineChoice:
     Example:
         >>> import numpy as np
         >>> from landscape_gym.engines import OpenLoop
-        >>> from landscape_gym.env_factory import make_env
+        >>> from landscape_gym.envs.factory import make_env
         >>> choice = EngineChoice("auto", lambda: make_env("HalfCheetah-v5", control_hz=20), threads=1,
         ...                       open_loop=True)
         >>> choice.name, choice.reason

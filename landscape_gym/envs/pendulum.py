@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from landscape_gym.validation import check_choice, check_number
+from landscape_gym.common.validation import check_choice, check_number
 
 __all__ = [
     "ACTION_COST_ON",

@@ -10,7 +10,7 @@ Holds:
 
 Per-point statistics (optional): an objective whose value comes from simulated episodes lists the statistics of
 an evaluation in ``diagnostic_names`` (episode length, termination fraction, return spread, simulated steps: see
-:mod:`landscape_gym.diagnostics`) and implements ``_evaluate_with_diagnostics``;
+:mod:`landscape_gym.objectives.diagnostics`) and implements ``_evaluate_with_diagnostics``;
 ``objective.evaluate_with_diagnostics(X)`` then gives the values of ``objective(X)`` together with those
 statistics of the same rollouts. Every other objective needs nothing: it has no statistics (an empty dict).
 
@@ -127,7 +127,8 @@ class Objective:
         name: str,
         label: str | None = None,
     ) -> None:
-        # The form of landscape_gym.validation.check_int, written out: this module imports nothing of the project.
+        # The form of landscape_gym.common.validation.check_int, written out: this module imports nothing of the
+        # project.
         if isinstance(dim, bool) or not isinstance(dim, numbers.Integral) or dim < 1:
             raise ValueError(f"`dim` should be an int >= 1. Received {dim!r}")
         self.dim = int(dim)

@@ -2,8 +2,9 @@
 
 - :class:`EpisodeObjective`: an :class:`~landscape_gym.objectives.base.Objective` whose ``_rollouts(X)`` simulates
   ``effective_episodes`` episodes per row of ``X`` (point-major) with a rollout engine; it gives ``_evaluate`` (the
-  mean return of each point) and ``_evaluate_with_diagnostics`` (with :func:`landscape_gym.diagnostics.point_statistics`
-  of the episodes), :meth:`EpisodeObjective.count_episodes` decides ``exact`` and ``effective_episodes``, and
+  mean return of each point) and ``_evaluate_with_diagnostics`` (with
+  :func:`landscape_gym.objectives.diagnostics.point_statistics` of the episodes),
+  :meth:`EpisodeObjective.count_episodes` decides ``exact`` and ``effective_episodes``, and
   :meth:`EpisodeObjective.run_episodes` runs a batch of points' episodes on the rollout engine with their seeds.
 
 Used by :class:`~landscape_gym.objectives.policy.SB3PolicyObjective` and
@@ -18,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.diagnostics import POINT_STATISTICS, point_statistics
 from landscape_gym.engines import RolloutEngine, RolloutResult
-from landscape_gym.env_factory import describe_env_factory
+from landscape_gym.envs.factory import describe_env_factory
 from landscape_gym.objectives.base import Objective
+from landscape_gym.objectives.diagnostics import POINT_STATISTICS, point_statistics
 
 __all__ = ["EpisodeObjective"]
 
@@ -29,7 +30,7 @@ __all__ = ["EpisodeObjective"]
 class EpisodeObjective(Objective):
     """Mean return of ``effective_episodes`` episodes per point; subclasses implement ``_rollouts``."""
 
-    diagnostic_names = POINT_STATISTICS  # evaluate_with_diagnostics: landscape_gym.diagnostics
+    diagnostic_names = POINT_STATISTICS  # evaluate_with_diagnostics: landscape_gym.objectives.diagnostics
     n_episodes: int
     deterministic: bool
     seed: int

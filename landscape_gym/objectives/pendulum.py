@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.common.deprecation import renamed_keywords
+from landscape_gym.common.validation import check_array, check_choice, check_int, check_number
 from landscape_gym.envs.pendulum import (
     ACTION_COST_ON,
     ACTION_MODES,
@@ -52,9 +54,8 @@ from landscape_gym.envs.pendulum import (
     step_cost,
     step_reward,
 )
+from landscape_gym.objectives.splines import catmull_rom_matrix
 from landscape_gym.objectives.torch_objective import TorchObjective
-from landscape_gym.splines import catmull_rom_matrix
-from landscape_gym.validation import check_array, check_choice, check_int, check_number
 
 __all__ = [
     "DEFAULT_INITIAL_ANGLES",
@@ -173,6 +174,7 @@ class PendulumTrajectory(TorchObjective):
         True
     """
 
+    @renamed_keywords(action_space="action_mode", kind="reward_mode")  # their 0.1 names
     def __init__(
         self,
         horizon: int,
@@ -233,6 +235,7 @@ class PendulumPolicy(TorchObjective):
         True
     """
 
+    @renamed_keywords(kind="reward_mode")  # its 0.1 name
     def __init__(
         self,
         horizon: int = 200,

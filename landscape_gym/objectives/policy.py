@@ -49,7 +49,7 @@ HalfCheetah-v5 without reward-changing wrappers, :class:`~landscape_gym.engines.
 the physics of every live episode on a pool of threads, observations, rewards and termination recomputed from the
 states (the same returns to the last bit of the physics). ``"auto"`` picks the closed loop where it applies. The
 objective pickles (detached actor tensors, frozen statistics, the env factory), so the ``"processes"`` and
-``"ray"`` backends of :func:`landscape_gym.landscape.evaluate` run it in worker processes, each single-threaded.
+``"ray"`` backends of :func:`landscape_gym.grid.landscape.evaluate` run it in worker processes, each single-threaded.
 
 SB3 and torch are imported inside the functions that need them, so ``import landscape_gym`` stays light.
 """
@@ -63,8 +63,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from landscape_gym.common.threads import torch_threads
+from landscape_gym.common.validation import check_bool, check_choice, check_int, check_mapping, check_seed
 from landscape_gym.engines import ENGINES, EngineChoice, RolloutEngine, RolloutResult
-from landscape_gym.env_factory import as_env_factory, build_env
+from landscape_gym.envs.factory import as_env_factory, build_env
 from landscape_gym.objectives.episodes import EpisodeObjective
 from landscape_gym.objectives.sb3_actor import (
     BatchedActor,
@@ -77,8 +79,6 @@ from landscape_gym.objectives.sb3_actor import (
     stacked_refusal,
     torch_actor,
 )
-from landscape_gym.threads import torch_threads
-from landscape_gym.validation import check_bool, check_choice, check_int, check_mapping, check_seed
 
 __all__ = ["SB3PolicyObjective"]
 
@@ -119,7 +119,7 @@ class SB3PolicyObjective(EpisodeObjective):
         model: a stable_baselines3 algorithm (or its policy): an MLP actor (PPO, A2C, SAC, TD3, DDPG, TQC) on the
             stacked path; ``CnnPolicy``, ``MultiInputPolicy``, any features extractor, and DQN on the generic
             torch path (see the module docstring and :mod:`landscape_gym.objectives.sb3_actor`).
-        eval_env: an env id string (made with ``env_kwargs``), an :class:`~landscape_gym.env_factory.EnvFactory`
+        eval_env: an env id string (made with ``env_kwargs``), an :class:`~landscape_gym.envs.factory.EnvFactory`
             or a zero-argument factory returning a fresh gymnasium env: the evaluation env, never the training
             env. It must repeat a rollout from the same reset seed (checked here; wrap it in
             :class:`landscape_gym.wrappers.DeterministicReset` if not).
@@ -142,11 +142,11 @@ class SB3PolicyObjective(EpisodeObjective):
             ``engine_reason``).
         threads: physics threads of the ``"mujoco"`` engine; default all cores in this process, and 1 in a copy
             sent to a worker process (the ``"processes"`` and ``"ray"`` backends of
-            :func:`landscape_gym.landscape.evaluate` run one worker per core).
+            :func:`landscape_gym.grid.landscape.evaluate` run one worker per core).
 
     Pickling (the ``"processes"`` and ``"ray"`` execution backends send the objective to workers): the copy
     keeps detached clones of the actor tensors, the frozen normalization statistics and the env factory (an
-    env id becomes a picklable :class:`~landscape_gym.env_factory.EnvFactory`; a factory you give must itself
+    env id becomes a picklable :class:`~landscape_gym.envs.factory.EnvFactory`; a factory you give must itself
     be picklable, e.g. an ``EnvFactory``), never the model; it can evaluate but not :meth:`snapshot`.
 
     Attributes ``shapes`` and ``names`` describe the tensors of the vector (named as in

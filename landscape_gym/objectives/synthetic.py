@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.common.validation import check_choice, check_int, check_number
 from landscape_gym.objectives.torch_objective import TorchObjective
-from landscape_gym.validation import check_choice, check_int, check_number
 
 __all__ = ["Bimodal", "IllConditionedQuadratic", "Rastrigin"]
 

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.common.threads import torch_threads
 from landscape_gym.objectives.base import Objective
-from landscape_gym.threads import torch_threads
 
 __all__ = ["TorchObjective"]
 

@@ -65,12 +65,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from landscape_gym.engines import ENGINES, EngineChoice, RolloutEngine, RolloutResult
-from landscape_gym.env_factory import as_env_factory, build_env
-from landscape_gym.objectives.episodes import EpisodeObjective
-from landscape_gym.objectives.sb3_actor import digest
-from landscape_gym.threads import torch_threads
-from landscape_gym.validation import (
+from landscape_gym.common.threads import torch_threads
+from landscape_gym.common.validation import (
     check_array,
     check_bool,
     check_callable,
@@ -80,6 +76,10 @@ from landscape_gym.validation import (
     check_number,
     check_seed,
 )
+from landscape_gym.engines import ENGINES, EngineChoice, RolloutEngine, RolloutResult
+from landscape_gym.envs.factory import as_env_factory, build_env
+from landscape_gym.objectives.episodes import EpisodeObjective
+from landscape_gym.objectives.sb3_actor import digest
 
 __all__ = ["BATCHINGS", "OUTPUTS", "FrozenObsNormalization", "TorchPolicyObjective"]
 
@@ -254,9 +254,9 @@ class TorchPolicyObjective(EpisodeObjective):
     Args:
         module: a ``torch.nn.Module`` whose ``forward(obs)`` maps a float tensor of M observations
             ``(M, *observation_shape)`` to what ``output`` names.
-        env: the evaluation env: anything :func:`~landscape_gym.env_factory.as_env_factory` takes (an env id,
+        env: the evaluation env: anything :func:`~landscape_gym.envs.factory.as_env_factory` takes (an env id,
             made with ``env_kwargs``; a dotted path to a factory; an env spec; an
-            :class:`~landscape_gym.env_factory.EnvFactory`; a zero-argument callable returning a fresh env). It
+            :class:`~landscape_gym.envs.factory.EnvFactory`; a zero-argument callable returning a fresh env). It
             must repeat a rollout from the same reset seed (checked unless ``check_determinism=False``).
         output: one of :data:`OUTPUTS`: ``"action"``, ``"distribution"`` or ``"q_values"`` (no default: the
             module's contract is stated, then checked on a first forward pass).

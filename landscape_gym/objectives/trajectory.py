@@ -4,7 +4,7 @@ Holds:
 
 - :data:`PAPER_CONTROL_HZ`, :data:`PARAMETERIZATIONS`: the paper's control rate (20 Hz: Hopper, Walker2d
   ``frame_skip`` 25; HalfCheetah 5; Humanoid 17, i.e. 19.6 Hz, because its timestep is 3 ms; see
-  :func:`landscape_gym.env_factory.frame_skip_for`) and the ways a parameter vector describes a sequence.
+  :func:`landscape_gym.envs.factory.frame_skip_for`) and the ways a parameter vector describes a sequence.
 - :func:`check_fixed_initial_state`: refuses an env whose initial state depends on the reset seed.
 - :data:`PD_KWARGS`: the arguments ``pd_kwargs`` may hold (those of
   :class:`~landscape_gym.wrappers.TargetStateActions`).
@@ -17,7 +17,7 @@ Holds:
   over whole sequences (:class:`~landscape_gym.engines.mujoco_open_loop.MujocoOpenLoop`) or the threaded
   closed loop for envs that terminate (:class:`~landscape_gym.engines.mujoco_closed_loop.MujocoClosedLoop`).
 
-An env id is made by :class:`~landscape_gym.env_factory.EnvFactory` at ``control_hz``, with a time limit at the
+An env id is made by :class:`~landscape_gym.envs.factory.EnvFactory` at ``control_hz``, with a time limit at the
 horizon and the wrapper stack, innermost first: ``TargetStateActions`` (the PD parameterizations), then
 ``DeterministicReset`` (with zero reset noise where the env has it).
 
@@ -33,9 +33,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from landscape_gym.diagnostics import POINT_STATISTICS, point_statistics
+from landscape_gym.common.validation import check_bool, check_choice, check_int, check_mapping, check_number, check_seed
 from landscape_gym.engines import ENGINES, EngineChoice, OpenLoop, RolloutEngine, RolloutResult
-from landscape_gym.env_factory import (
+from landscape_gym.envs.factory import (
     EnvFactory,
     WrapperSpec,
     as_env_factory,
@@ -45,8 +45,8 @@ from landscape_gym.env_factory import (
     horizon_in_steps,
 )
 from landscape_gym.objectives.base import Objective
-from landscape_gym.splines import catmull_rom_matrix
-from landscape_gym.validation import check_bool, check_choice, check_int, check_mapping, check_number, check_seed
+from landscape_gym.objectives.diagnostics import POINT_STATISTICS, point_statistics
+from landscape_gym.objectives.splines import catmull_rom_matrix
 
 __all__ = [
     "PAPER_CONTROL_HZ",
@@ -94,7 +94,7 @@ def check_fixed_initial_state(env: gym.Env, seed: int = 0) -> None:
         raise ValueError(
             f"The env {name!r} has no fixed initial state: resets with different seeds start from different "
             "states. Wrap it in landscape_gym.wrappers.DeterministicReset(env, zero_reset_noise=True), or build it "
-            "with landscape_gym.env_factory.make_env(env_id, control_hz=...)"
+            "with landscape_gym.envs.factory.make_env(env_id, control_hz=...)"
         )
 
 
@@ -153,7 +153,7 @@ class TrajectoryObjective(Objective):
     Args:
         make_env: a registered env id (made at ``control_hz``, with a time limit at the horizon, from a fixed
             initial state: see the module docstring) or a zero-argument callable returning an env with a fixed
-            initial state (an :class:`~landscape_gym.env_factory.EnvFactory`, or any callable; it must pickle
+            initial state (an :class:`~landscape_gym.envs.factory.EnvFactory`, or any callable; it must pickle
             for worker processes).
         horizon_steps: the number of control steps ``H``; or give ``horizon_s`` (seconds, rounded to steps).
         control_hz: the control rate (env ids of MuJoCo envs only; the paper uses 20 Hz). ``None`` keeps the
@@ -179,8 +179,8 @@ class TrajectoryObjective(Objective):
     ``simulated_steps`` counts the control steps of all evaluated episodes (up to termination), the same on
     every engine, so CMA-ES budgets in simulated steps do not depend on the engine.
     :meth:`evaluate_with_diagnostics` adds each sequence's episode length, whether it terminated and its simulated
-    steps (:data:`~landscape_gym.diagnostics.POINT_STATISTICS`; ``std`` and ``stderr`` are 0: one deterministic
-    episode per point).
+    steps (:data:`~landscape_gym.objectives.diagnostics.POINT_STATISTICS`; ``std`` and ``stderr`` are 0: one
+    deterministic episode per point).
 
     Example:
         >>> import numpy as np

@@ -23,7 +23,8 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from landscape_gym.landscape import Landscape
+from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_pair
+from landscape_gym.grid.landscape import Landscape
 from landscape_gym.plotting.hessian import draw_hessian
 from landscape_gym.plotting.scales import SCALES, ColorMapping
 from landscape_gym.plotting.style import (
@@ -42,7 +43,6 @@ from landscape_gym.plotting.style import (
     value_label,
     wrap_label,
 )
-from landscape_gym.validation import check_bool, check_choice, check_int, check_number, check_pair
 
 __all__ = ["SHARE_COLOR", "draw_contour", "landscape_figure", "landscape_grid_figure", "slice_figure"]
 
@@ -116,7 +116,7 @@ def landscape_figure(landscape: Landscape, title: str | None = None, *, scale: s
 
     ``color_limits=(lo, hi)`` fixes the colour scale of both panels and the height axis of the surface (widened
     to the slice's own range when a value lies outside), so figures of different slices with the same limits
-    can be compared colour for colour (:class:`~landscape_gym.color_scale.ColorScale` gives such limits for a
+    can be compared colour for colour (:class:`~landscape_gym.plotting.color_scale.ColorScale` gives such limits for a
     run). Default: the slice's own range. The surface's height is in the colour scale's units (log10 of the
     gap with ``scale="log"``).
     """

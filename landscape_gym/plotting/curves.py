@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.figure import Figure
 
+from landscape_gym.common.validation import check_choice
 from landscape_gym.objectives.base import SENSES
 from landscape_gym.plotting.style import fold_offset, new_figure, styled
-from landscape_gym.validation import check_choice
 
 __all__ = ["Band", "band_figure", "curve_figure", "kappa_curve_figure"]
 

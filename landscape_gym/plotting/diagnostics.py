@@ -2,8 +2,9 @@
 
 Holds:
 
-- :func:`draw_diagnostic`: one statistic of ``landscape.diagnostics`` (:data:`~landscape_gym.diagnostics.LABELS`)
-  on the slice's plane, one cell per grid point, with the slice's axes, extent, center and best point.
+- :func:`draw_diagnostic`: one statistic of ``landscape.diagnostics``
+  (:data:`~landscape_gym.objectives.diagnostics.LABELS`) on the slice's plane, one cell per grid point, with the slice's
+  axes, extent, center and best point.
 - :func:`diagnostics_figure`: the slice's contours (:func:`~landscape_gym.plotting.contour.draw_contour`) and
   side panels of the chosen statistics on the same plane, each with a colour bar labelled with the quantity
   and its unit, and one marker legend under the figure.
@@ -25,8 +26,9 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from landscape_gym.diagnostics import LABELS
-from landscape_gym.landscape import Landscape
+from landscape_gym.common.validation import check_choice, check_number
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.objectives.diagnostics import LABELS
 from landscape_gym.plotting.contour import ALPHA_LABEL, BETA_LABEL, draw_contour
 from landscape_gym.plotting.scales import SCALES
 from landscape_gym.plotting.style import (
@@ -42,7 +44,6 @@ from landscape_gym.plotting.style import (
     styled,
     wrap_label,
 )
-from landscape_gym.validation import check_choice, check_number
 
 __all__ = ["DIAGNOSTIC_CMAP", "NO_VALUE_COLOR", "diagnostics_figure", "draw_diagnostic"]
 
@@ -68,9 +69,9 @@ def draw_diagnostic(ax: Any, landscape: Landscape, name: str, *, colorbar: bool 
     """Statistic ``name`` of ``landscape.diagnostics`` in ``ax``, one cell per grid point; returns the mesh.
 
     Axes, aspect and extent are those of :func:`~landscape_gym.plotting.contour.draw_contour` (α along u, β along
-    v, the grid's range); the colour bar names the statistic and its unit (:data:`~landscape_gym.diagnostics.LABELS`).
-    ``mark`` draws the slice's center and best value (of ``landscape.values``). ``title`` defaults to the
-    statistic's name; the extent is appended.
+    v, the grid's range); the colour bar names the statistic and its unit
+    (:data:`~landscape_gym.objectives.diagnostics.LABELS`). ``mark`` draws the slice's center and best value (of
+    ``landscape.values``). ``title`` defaults to the statistic's name; the extent is appended.
     """
     if name not in landscape.diagnostics:
         raise ValueError(f"`name` should be one of the landscape's diagnostics {sorted(landscape.diagnostics)}. "
@@ -118,7 +119,7 @@ def diagnostics_figure(landscape: Landscape, panels: Sequence[str] = ("length", 
 
     Args:
         landscape: a landscape with ``diagnostics`` (a policy or trajectory landscape).
-        panels: names of :data:`~landscape_gym.diagnostics.POINT_STATISTICS` present in
+        panels: names of :data:`~landscape_gym.objectives.diagnostics.POINT_STATISTICS` present in
             ``landscape.diagnostics`` (``"length"``, ``"terminated"``, ``"std"``, ``"stderr"``, ``"steps"``).
         scale: the slice's colour scale (see :func:`~landscape_gym.plotting.contour.draw_contour`).
         title: the figure's title. ``panel``: the width of one panel in inches.

@@ -16,11 +16,11 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from landscape_gym.atomic_files import atomic_write_bytes
-from landscape_gym.color_scale import check_color_limits
-from landscape_gym.landscape import Landscape
+from landscape_gym.common.atomic_files import atomic_write_bytes
+from landscape_gym.common.validation import check_int, check_number, check_path
+from landscape_gym.grid.landscape import Landscape
+from landscape_gym.plotting.color_scale import check_color_limits
 from landscape_gym.plotting.style import SAVE_DPI, cmap_name
-from landscape_gym.validation import check_int, check_number, check_path
 
 __all__ = ["figure_to_array", "mesh_data", "save_figure"]
 
@@ -67,8 +67,8 @@ def mesh_data(landscape: Landscape, z_scale: float | None = None,
 
     Example:
         >>> from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-        >>> from landscape_gym.directions import random_plane
-        >>> from landscape_gym.landscape import evaluate
+        >>> from landscape_gym.grid.planes import random_plane
+        >>> from landscape_gym.grid.landscape import evaluate
         >>> f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
         >>> ls = evaluate(f, random_plane(f.center, seed=0), resolution=3)
         >>> heights = mesh_data(ls, height_limits=(0.0, 4.0))["vertices"][0, :, 1]  # 4 is the grid's width, 2

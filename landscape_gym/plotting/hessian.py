@@ -17,8 +17,8 @@ from matplotlib.colors import Normalize, SymLogNorm
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from landscape_gym.common.validation import check_choice, check_number
 from landscape_gym.plotting.style import colorbar_ticks, new_figure, styled, wrap_label
-from landscape_gym.validation import check_choice, check_number
 
 __all__ = ["HESSIAN_LABEL", "default_linthresh", "draw_hessian", "hessian_figure"]
 

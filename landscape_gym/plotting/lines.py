@@ -1,11 +1,11 @@
 """Figures of 1D lines: an objective's value along ``t``, its cliffs and its named points.
 
-Holds :func:`line_figure`: one or more :class:`~landscape_gym.lines.Line` objects (checkpoint interpolations,
+Holds :func:`line_figure`: one or more :class:`~landscape_gym.analysis.lines.Line` objects (checkpoint interpolations,
 line searches along the gradient) in one axes, each line's landmarks (the checkpoints at ``t = 0`` and
 ``t = 1``, a line search's start) marked and named in the legend, and its cliffs
-(:func:`~landscape_gym.lines.find_cliffs`) drawn as red segments over a red band.
+(:func:`~landscape_gym.analysis.lines.find_cliffs`) drawn as red segments over a red band.
 
-Lines and cliffs are read by their attributes (this layer draws; :mod:`landscape_gym.lines`, which evaluates
+Lines and cliffs are read by their attributes (this layer draws; :mod:`landscape_gym.analysis.lines`, which evaluates
 objectives, sits above it and is not imported here).
 """
 
@@ -17,8 +17,8 @@ from typing import Any
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from landscape_gym.common.validation import check_bool
 from landscape_gym.plotting.style import SCREEN_DPI, fold_offset, new_figure, styled, value_label
-from landscape_gym.validation import check_bool
 
 __all__ = ["line_figure"]
 
@@ -75,10 +75,10 @@ def line_figure(lines: Any, cliffs: bool | Sequence[Any] = True, *,
     """The value along ``t`` of one or more lines, with their cliffs and named points (checkpoints, start).
 
     Args:
-        lines: a :class:`~landscape_gym.lines.Line` or a sequence of lines of one ``sense``.
-        cliffs: True to mark :func:`~landscape_gym.lines.find_cliffs` with its defaults (``line.cliffs()``), False for
-            none, or the cliffs to mark: a list for one line, one list per line. Where cliffs are asked for and
-            none is found, the legend says so.
+        lines: a :class:`~landscape_gym.analysis.lines.Line` or a sequence of lines of one ``sense``.
+        cliffs: True to mark :func:`~landscape_gym.analysis.lines.find_cliffs` with its defaults (``line.cliffs()``),
+            False for none, or the cliffs to mark: a list for one line, one list per line. Where cliffs are asked for
+            and none is found, the legend says so.
         names: legend names of the lines (default: each line's ``metadata["name"]``, else its kind).
         title: the title (default: the quantity and what the first line follows).
         xlabel: the x label (default: the first line's ``t_label``).

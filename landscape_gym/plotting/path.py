@@ -2,13 +2,13 @@
 
 A slice shows two of ``d`` dimensions, so a path drawn on it can look short and close to the center while most
 of its length lies off the plane. Here every snapshot is drawn at its exact least-squares projection
-(:class:`~landscape_gym.optimizer_path.PathProjection`) and filled by its off-plane distance, on a grey scale from
-white (on the plane) to black (as far off as the farthest snapshot is from the center), with a labelled colour
+(:class:`~landscape_gym.analysis.optimizer_path.PathProjection`) and filled by its off-plane distance, on a grey scale
+from white (on the plane) to black (as far off as the farthest snapshot is from the center), with a labelled colour
 bar; the full figure adds a panel of the distances against the snapshot index.
 
 Holds:
 
-- :class:`ProjectedPath`: what the figures read of a :class:`~landscape_gym.optimizer_path.PathProjection`.
+- :class:`ProjectedPath`: what the figures read of a :class:`~landscape_gym.analysis.optimizer_path.PathProjection`.
 - :func:`draw_path`: the path into an axes that holds a slice's contours (line, snapshots, start and end).
 - :func:`path_figure`: the slice's contours with the path (left) and the distances per snapshot (right), one
   legend of every marker, the share of the path's variance the plane holds in the title.
@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from landscape_gym.landscape import Landscape
+from landscape_gym.grid.landscape import Landscape
 from landscape_gym.plotting.contour import draw_contour
 from landscape_gym.plotting.export import figure_to_array
 from landscape_gym.plotting.style import (
@@ -48,8 +48,8 @@ DISTANCE_CMAP = "Greys"
 
 
 class ProjectedPath(Protocol):
-    """What the figures read of a :class:`landscape_gym.optimizer_path.PathProjection` (the plotting layer reads
-    plain data and imports no analysis module)."""
+    """What the figures read of a :class:`landscape_gym.analysis.optimizer_path.PathProjection` (the plotting layer
+    reads plain data and imports no analysis module)."""
 
     # Read-only (properties): a frozen dataclass such as PathProjection satisfies the protocol.
     @property
@@ -103,7 +103,8 @@ def _check(landscape: Landscape, projection: ProjectedPath) -> None:
     if not isinstance(landscape, Landscape):
         raise ValueError(f"`landscape` should be a landscape_gym Landscape. Received {type(landscape).__name__}")
     if not all(hasattr(projection, name) for name in _FIELDS):
-        raise ValueError("`projection` should be a PathProjection (landscape_gym.optimizer_path.project_path). "
+        raise ValueError("`projection` should be a PathProjection "
+                         "(landscape_gym.analysis.optimizer_path.project_path). "
                          f"Received {type(projection).__name__}")
     a, b = landscape.plane, projection.plane
     same = a.dim == b.dim and all(np.allclose(getattr(a, k), getattr(b, k), rtol=1e-9, atol=1e-12)
@@ -128,8 +129,8 @@ def plane_text(projection: ProjectedPath) -> str:
     """What the plane holds of the path, for titles: the plane's kind, the share of the path's variance in its span
     (per component for a PCA plane) and the largest off-plane distance as a share of the path's reach.
 
-    >>> from landscape_gym.directions import Plane
-    >>> from landscape_gym.optimizer_path import project_path
+    >>> from landscape_gym.grid.planes import Plane
+    >>> from landscape_gym.analysis.optimizer_path import project_path
     >>> p = Plane(center=np.zeros(3), u=np.array([1.0, 0, 0]), v=np.array([0, 1.0, 0]), kind="random")
     >>> print(plane_text(project_path(np.array([[2.0, 0, 0], [0, 1.0, 1.0], [0, 0, 0]]), p)))
     random plane: 83.3% of the path's variance
@@ -200,8 +201,8 @@ def path_figure(landscape: Landscape, projection: ProjectedPath, title: str | No
 
     Args:
         landscape: the slice (evaluated on ``projection.plane``, e.g. over
-            :func:`~landscape_gym.optimizer_path.path_extent`'s half-widths so that it holds the path).
-        projection: the path on that plane (:func:`~landscape_gym.optimizer_path.project_path`).
+            :func:`~landscape_gym.analysis.optimizer_path.path_extent`'s half-widths so that it holds the path).
+        projection: the path on that plane (:func:`~landscape_gym.analysis.optimizer_path.project_path`).
         title: the figure's title; the panel's title says what the plane holds of the path (:func:`plane_text`).
         scale, levels, center: as in :func:`~landscape_gym.plotting.contour.draw_contour` (``"auto"``: log where
             the values span decades).

@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 from matplotlib.colors import LogNorm, Normalize, SymLogNorm
 
-from landscape_gym.color_scale import check_color_limits
-from landscape_gym.validation import check_choice, check_int, check_number
+from landscape_gym.common.validation import check_choice, check_int, check_number
+from landscape_gym.plotting.color_scale import check_color_limits
 
 __all__ = ["AUTO_LOG_DECADES", "FLAT_FRACTION", "SCALES", "ColorMapping", "choose_scale", "choose_shared_scale",
            "color_coverage"]
@@ -92,8 +92,8 @@ def choose_shared_scale(landscapes: Sequence[Any], *, values_only: bool = False)
     is not a candidate.
 
     Example:
-        >>> from landscape_gym.directions import plane_from_directions
-        >>> from landscape_gym.landscape import Landscape
+        >>> from landscape_gym.grid.planes import plane_from_directions
+        >>> from landscape_gym.grid.landscape import Landscape
         >>> plane = plane_from_directions(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
         >>> ab = np.linspace(-1, 1, 5)
         >>> bowl = 1.0 - np.add.outer(ab**2, ab**2) / 2  # 0 at the corners, 1 at the center
@@ -140,7 +140,8 @@ class ColorMapping:
 
         ``color_limits=(lo, hi)`` are in the units shown (gaps for ``"log"``); default: the range of the slices.
         ``linthresh``: the linear range of ``"symlog"``; default the ``linthresh`` that ``color_limits`` carries
-        (a :class:`~landscape_gym.color_scale.ColorLimits`), else the 10th percentile of the nonzero ``|values|``.
+        (a :class:`~landscape_gym.plotting.color_scale.ColorLimits`), else the 10th percentile of the nonzero
+        ``|values|``.
         """
         if linthresh is None:
             linthresh = getattr(color_limits, "linthresh", None)

@@ -236,7 +236,7 @@ def normalized_bands(records: Sequence[RunRecord], grid_points: int = 200) -> di
 
     Returns are normalized to [0, 1] per env and horizon over all runs and methods (:data:`NORMALIZATION_TEXT`).
     """
-    from landscape_gym.validation import check_int
+    from landscape_gym.common.validation import check_int
 
     grid_points = check_int(grid_points, "grid_points", low=2)
     ranges = _ranges(records)
@@ -281,7 +281,7 @@ def _center_text(records: Sequence[RunRecord]) -> str:
 def _final_slice(r: RunRecord, center: str) -> Any:
     """The run's final landscape, blurred as its ``landscape.blur`` says, its center named ``center`` (the grid's
     one legend names the centers of every row: "optimum found (CMA-ES) / trained policy (PPO)")."""
-    from landscape_gym.landscape import load_landscape
+    from landscape_gym.grid.landscape import load_landscape
 
     ls = load_landscape(r.final_landscape)
     ls = ls.blurred(r.blur) if r.blur else ls

@@ -27,7 +27,7 @@
                               autograd and on finite-difference Hessian-vector products; their relative errors
 ``summary.json``              every κ, κ_2D and optimum computed and every setting behind them (see
                               :func:`run_pendulum_study`)
-``landscapes/``               every slice as a :class:`~landscape_gym.landscape.Landscape` (npz + json)
+``landscapes/``               every slice as a :class:`~landscape_gym.grid.landscape.Landscape` (npz + json)
 ============================  ==============================================================================
 
 Holds :func:`run_pendulum_study` (the driver) and :data:`FIGURES` (the table of figure builders it runs, in
@@ -48,8 +48,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from landscape_gym.common.threads import pin_threads
+from landscape_gym.common.validation import check_int, check_seed
 from landscape_gym.envs.pendulum import PendulumParams
-from landscape_gym.landscape import atomic_write_bytes, package_versions
+from landscape_gym.grid.landscape import atomic_write_bytes, package_versions
 from landscape_gym.objectives.pendulum import DEFAULT_INITIAL_ANGLES
 from landscape_gym.studies.pendulum_common import HORIZONS, TERMINATION, TERMINATION_VARIANTS, Study
 from landscape_gym.studies.pendulum_policy import (
@@ -65,8 +67,6 @@ from landscape_gym.studies.pendulum_trajectory import (
     kappa_lanczos,
     kappa_vs_horizon,
 )
-from landscape_gym.threads import pin_threads
-from landscape_gym.validation import check_int, check_seed
 
 __all__ = ["FIGURES", "HORIZONS", "Study", "run_pendulum_study"]
 

@@ -25,11 +25,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from landscape_gym.analysis import local_optima
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import Landscape, evaluate
+from landscape_gym.common.validation import check_int, check_number
+from landscape_gym.grid.landscape import Landscape, evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.base import Objective
 from landscape_gym.plotting import ColorMapping, landscape_grid_figure, save_figure
-from landscape_gym.validation import check_int, check_number
 
 __all__ = ["HORIZONS", "TERMINATION", "TERMINATION_VARIANTS", "Study", "objective_settings", "refined_optima",
            "slice_grid_figure"]

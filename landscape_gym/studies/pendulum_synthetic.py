@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib import colormaps
 
 from landscape_gym.analysis import condition_number, hessian, kappa_2d, restrict_to_plane
-from landscape_gym.landscape import Landscape
+from landscape_gym.grid.landscape import Landscape
 from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic, Rastrigin
 from landscape_gym.plotting import ColorMapping, center_label, draw_contour, new_figure, style_context
 from landscape_gym.plotting.style import marker_handles

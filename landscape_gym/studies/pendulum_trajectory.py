@@ -22,8 +22,8 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from landscape_gym.analysis import condition_number, hessian, kappa_2d
-from landscape_gym.curvature import CurvatureWarning, top_eigenpairs
-from landscape_gym.landscape import Landscape
+from landscape_gym.analysis.curvature import CurvatureWarning, top_eigenpairs
+from landscape_gym.grid.landscape import Landscape
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 from landscape_gym.plotting import ColorMapping, kappa_curve_figure, landscape_figure, new_figure, style_context
 from landscape_gym.plotting.style import fold_offset
@@ -215,7 +215,7 @@ KAPPA_METHODS = (("dense", "dense Hessian (autograd), eigvalsh", "o", 10, "-"),
                  ("lanczos_autograd", "Lanczos on autograd products", "s", 7, "--"),
                  ("lanczos_fd", "Lanczos on finite-difference products", "^", 5, ":"))
 LANCZOS_SETTINGS = {"k": 2, "which": "both", "solver": "lanczos", "tol": 1e-4, "rtol": 0.01, "seed": 0}
-"""The :func:`~landscape_gym.curvature.top_eigenpairs` settings of :func:`kappa_lanczos` (its defaults, Lanczos
+"""The :func:`~landscape_gym.analysis.curvature.top_eigenpairs` settings of :func:`kappa_lanczos` (its defaults, Lanczos
 forced: at d <= 40 ``solver="auto"`` would form the Hessian densely)."""
 _ACTION_LABELS = {"torque": "torque actions", "target_angle": "target-angle (PD) actions"}
 _ERROR_FLOOR = float(np.finfo(np.float64).eps)  # a relative error of 0 is drawn here on the log axis
@@ -303,7 +303,7 @@ def kappa_lanczos(study: Study) -> None:
     finite-difference products (no gradient code: what a black-box objective allows), with their relative errors.
 
     ``summary["kappa_lanczos"][action_mode][str(T)]``: ``dense``, ``lanczos_autograd``, ``lanczos_fd`` (κ),
-    ``resolved_autograd``, ``resolved_fd`` (:attr:`~landscape_gym.curvature.Eigenpairs.resolvable`),
+    ``resolved_autograd``, ``resolved_fd`` (:attr:`~landscape_gym.analysis.curvature.Eigenpairs.resolvable`),
     ``n_calls_autograd``, ``n_calls_fd`` (objective calls), ``n_evaluations_fd`` (points evaluated) and
     ``step_fd`` (the finite-difference step).
     """

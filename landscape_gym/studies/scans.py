@@ -16,13 +16,13 @@ from typing import Any
 import numpy as np
 
 from landscape_gym.analysis import condition_number, hessian, local_optima, restrict_to_plane
-from landscape_gym.directions import random_plane
+from landscape_gym.common.validation import check_array, check_int, check_number
 from landscape_gym.envs.pendulum import PendulumParams, pendulum_step
-from landscape_gym.landscape import evaluate
+from landscape_gym.grid.landscape import evaluate
+from landscape_gym.grid.planes import random_plane
 from landscape_gym.objectives.pendulum import DEFAULT_INITIAL_ANGLES, PendulumPolicy, PendulumTrajectory
+from landscape_gym.objectives.splines import catmull_rom_matrix
 from landscape_gym.objectives.synthetic import Bimodal, Rastrigin
-from landscape_gym.splines import catmull_rom_matrix
-from landscape_gym.validation import check_array, check_int, check_number
 
 __all__ = ["cmaes_first_to_distance", "interior_optima", "kappa_2d_scan", "kappa_scan", "multimodality_scan",
            "policy_false_optimum_scan", "policy_termination_scan", "reward_flatness_scan", "threshold",

@@ -25,7 +25,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 from gymnasium.core import ActType, ObsType
 
-from landscape_gym.validation import check_number
+from landscape_gym.common.validation import check_number
 
 __all__ = ["AliveBonus"]
 

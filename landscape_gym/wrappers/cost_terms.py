@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.validation import check_number
+from landscape_gym.common.validation import check_number
 
 __all__ = ["COST_TERM_PRESETS", "LOCOMOTION_TERMS", "CostTermsFn", "locomotion_cost_terms", "pendulum_cost_terms"]
 

@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.core import ActType, ObsType
 
-from landscape_gym.validation import check_callable, check_int, check_number, check_seed
+from landscape_gym.common.validation import check_callable, check_int, check_number, check_seed
 
 __all__ = ["DeterminismReport", "DeterministicReset", "check_determinism", "require_determinism"]
 

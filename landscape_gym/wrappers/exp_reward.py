@@ -17,7 +17,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 from gymnasium.core import ActType, ObsType
 
-from landscape_gym.validation import check_choice, check_mapping, check_number
+from landscape_gym.common.validation import check_choice, check_mapping, check_number
 from landscape_gym.wrappers._utils import find_inner_wrapper, resolve_callable
 from landscape_gym.wrappers.cost_terms import COST_TERM_PRESETS, CostTermsFn
 

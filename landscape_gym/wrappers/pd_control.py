@@ -39,7 +39,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.core import ObsType
 
-from landscape_gym.validation import check_array, check_choice
+from landscape_gym.common.validation import check_array, check_choice
 from landscape_gym.wrappers._utils import mujoco_unwrapped, require_mujoco
 
 __all__ = ["ENV_ACTIONS", "UPDATES", "TargetStateActions"]

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.core import ActType, ObsType
 
-from landscape_gym.validation import check_array, check_bool, check_int, check_mapping
+from landscape_gym.common.validation import check_array, check_bool, check_int, check_mapping
 from landscape_gym.wrappers._utils import find_inner_wrapper, mujoco_unwrapped, require_mujoco, resolve_callable
 
 __all__ = [

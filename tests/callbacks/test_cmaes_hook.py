@@ -13,7 +13,7 @@ from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALA
 from landscape_gym.callbacks import SCALAR_TAGS, CMAESLandscapeHook, LandscapeTensorBoardWriter, LandscapeWarning
 from landscape_gym.callbacks.tensorboard_tags import image_tag
 from landscape_gym.cmaes import GenerationState, run_cmaes
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 

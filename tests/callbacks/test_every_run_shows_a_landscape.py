@@ -12,7 +12,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
 from landscape_gym.callbacks import LandscapeCallback, LandscapeWarning
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 
 
 def _ppo(**kw):

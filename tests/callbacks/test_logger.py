@@ -22,7 +22,7 @@ from torch import nn
 
 from landscape_gym.callbacks import LandscapeCallback, LandscapeLogger, LandscapeWarning
 from landscape_gym.callbacks.slice_spec import load_plane_record
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 
 
 def read_tags(run_dir) -> dict[str, list[str]]:

@@ -12,8 +12,8 @@ import pytest
 from stable_baselines3 import PPO
 
 from landscape_gym.callbacks import CMAESLandscapeHook, LandscapeCallback, LandscapeWarning
-from landscape_gym.color_scale import value_range
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
+from landscape_gym.plotting.color_scale import value_range
 
 
 def _ppo(tmp_path, **kw):
@@ -47,12 +47,12 @@ def test_a_cmaes_hook_run_writes_its_animation_with_one_frame_per_slice(tmp_path
 
 
 def test_an_animation_that_fails_is_a_warning(tmp_path, monkeypatch):
-    import landscape_gym.animation
+    import landscape_gym.runs.animation
 
     def broken(*args, **kwargs):
         raise RuntimeError("no encoder")
 
-    monkeypatch.setattr(landscape_gym.animation, "animate_run", broken)
+    monkeypatch.setattr(landscape_gym.runs.animation, "animate_run", broken)
     cb = LandscapeCallback("Pendulum-v1", every_timesteps=64, resolution=3, max_steps=20, mode="sync")
     with pytest.warns(LandscapeWarning, match="animation .* not written: RuntimeError: no encoder"):
         _ppo(tmp_path).learn(64, callback=cb)

@@ -14,12 +14,12 @@ from stable_baselines3 import PPO
 from tensorboard.backend.event_processing.event_accumulator import IMAGES, SCALARS, EventAccumulator
 
 import landscape_gym  # noqa: F401  (registers the pendulum)
+from landscape_gym.analysis.curvature import hvp
+from landscape_gym.analysis.health import probe_health
 from landscape_gym.callbacks import LandscapeCallback, LandscapeWarning
-from landscape_gym.curvature import hvp
-from landscape_gym.health import probe_health
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
 from landscape_gym.objectives.policy import SB3PolicyObjective
-from landscape_gym.path_slice import load_path
+from landscape_gym.runs.path_slice import load_path
 
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
 

@@ -28,8 +28,8 @@ from tensorboard.backend.event_processing.event_accumulator import (
 import landscape_gym  # noqa: F401  (registers the pendulum)
 from landscape_gym.callbacks import SCALAR_TAGS, LandscapeCallback, load_snapshot_document
 from landscape_gym.callbacks.tensorboard_tags import image_tag
-from landscape_gym.env_factory import EnvFactory
-from landscape_gym.landscape import load_landscape
+from landscape_gym.envs.factory import EnvFactory
+from landscape_gym.grid.landscape import load_landscape
 
 PENDULUM = "landscape_gym/InvertedPendulum-v0"
 

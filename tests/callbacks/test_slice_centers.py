@@ -9,11 +9,11 @@ import pytest
 from stable_baselines3 import PPO
 
 from landscape_gym.callbacks import CMAESLandscapeHook, LandscapeCallback
-from landscape_gym.directions import random_plane
-from landscape_gym.landscape import load_landscape
+from landscape_gym.grid.landscape import load_landscape
+from landscape_gym.grid.planes import random_plane
+from landscape_gym.grid.slicing import check_center_name, take_slice, trajectory_landscape
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 from landscape_gym.plotting import center_label
-from landscape_gym.slicing import check_center_name, take_slice, trajectory_landscape
 
 
 def test_the_sb3_callbacks_slices_are_around_the_current_policy(tmp_path):

@@ -11,9 +11,9 @@ import pytest
 from PIL import Image
 
 from landscape_gym.callbacks.tensorboard import LandscapeTensorBoardWriter
-from landscape_gym.directions import random_plane
+from landscape_gym.grid.planes import random_plane
+from landscape_gym.grid.slicing import take_slice
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
-from landscape_gym.slicing import take_slice
 
 pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # noqa: E402
