@@ -33,7 +33,8 @@ import pytest
 
 import landscape_gym
 from landscape_gym.objectives.base import Objective
-from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic
+from landscape_gym.objectives.synthetic import Bimodal, IllConditionedQuadratic, Rastrigin
+from landscape_gym.objectives.trajectory import TrajectoryObjective
 
 PENDULUM_ID = "landscape_gym/InvertedPendulum-v0"
 
@@ -159,6 +160,8 @@ FACTORIES: dict[str, list[Case]] = {
     "SB3PolicyObjective": [Case("ppo-pendulum", lambda cls: cls(_ppo(PENDULUM_ID), PENDULUM_ID, max_steps=10))],
     "TorchPolicyObjective": [Case("linear-pendulum", lambda cls: cls(__import__("torch").nn.Linear(2, 1), PENDULUM_ID,
                                                                    output="action", max_steps=10))],
+    "ObjectiveWrapper": [Case("plain", lambda cls: cls(Rastrigin(dim=3))),
+                         Case("episodes", lambda cls: cls(TrajectoryObjective(PENDULUM_ID, horizon_steps=5)))],
     "BudgetedObjective": [
         Case("no-deadline", lambda cls: cls(IllConditionedQuadratic(dim=3, k=1, eps=0.1), deadline=None)),
         Case("future-deadline", lambda cls: cls(Bimodal(dim=2), deadline=float("inf"))),

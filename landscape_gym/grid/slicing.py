@@ -57,7 +57,7 @@ from landscape_gym.common.validation import check_bool, check_int, check_mapping
 from landscape_gym.grid.chunk_store import _json_default
 from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates
 from landscape_gym.grid.planes import Plane, random_plane
-from landscape_gym.objectives.base import Objective
+from landscape_gym.objectives.base import Objective, ObjectiveWrapper
 
 if TYPE_CHECKING:
     import os
@@ -76,7 +76,7 @@ __all__ = [
 ]
 
 
-class BudgetedObjective(Objective):
+class BudgetedObjective(ObjectiveWrapper):
     """``objective`` until ``deadline`` (a ``time.perf_counter()`` value), then NaN for every later batch.
 
     ``None`` means no deadline. A batch that contains ``keep`` (default the objective's center; :func:`take_slice`
@@ -92,13 +92,10 @@ class BudgetedObjective(Objective):
     """
 
     def __init__(self, objective: Objective, deadline: float | None, keep: np.ndarray | None = None) -> None:
-        super().__init__(dim=objective.dim, center=objective.center, sense=objective.sense, name=objective.name,
-                         label=objective.label)
-        self.inner = objective
+        super().__init__(objective)
         self.deadline = deadline
         self.keep = np.asarray(objective.center if keep is None else keep, dtype=np.float64)
         self.cut = 0
-        self.diagnostic_names = objective.diagnostic_names  # a cut point's statistics are NaN too
 
     def _late(self, X: np.ndarray) -> bool:
         """Past the deadline, and ``keep`` not in the batch: the batch is cut (and counted)."""
@@ -108,15 +105,12 @@ class BudgetedObjective(Objective):
         return late
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        return np.full(X.shape[0], np.nan) if self._late(X) else self.inner(X)
+        return np.full(X.shape[0], np.nan) if self._late(X) else self.objective(X)
 
     def _evaluate_with_diagnostics(self, X: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        if self._late(X):
+        if self._late(X):  # a cut point's statistics are NaN too
             return np.full(X.shape[0], np.nan), {name: np.full(X.shape[0], np.nan) for name in self.diagnostic_names}
-        return self.inner.evaluate_with_diagnostics(X)
-
-    def metadata(self) -> dict[str, Any]:
-        return self.inner.metadata()
+        return self.objective.evaluate_with_diagnostics(X)
 
 
 class EmptySliceError(RuntimeError):

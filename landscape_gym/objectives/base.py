@@ -6,6 +6,8 @@ Holds:
   shape ``(K, d)`` and returns ``(K,)`` float64 values; it validates the input once and then calls the
   subclass's ``_evaluate``. ``dim``, ``center`` (the point a landscape is drawn around, e.g. the known
   optimum) and ``sense`` (``"min"`` for a cost, ``"max"`` for a reward or return) are plain attributes.
+- :class:`ObjectiveWrapper`: the base of objectives that wrap another (a time budget, a call counter): the
+  contract is the wrapped objective's, and every other attribute is read from it.
 - :func:`check_points`: the shared input validation.
 
 Per-point statistics (optional): an objective whose value comes from simulated episodes lists the statistics of
@@ -28,7 +30,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-__all__ = ["SENSES", "Objective", "check_points", "check_sense"]
+__all__ = ["SENSES", "Objective", "ObjectiveWrapper", "check_points", "check_sense"]
 
 Sense = Literal["min", "max"]
 SENSES: tuple[str, ...] = ("min", "max")
@@ -211,3 +213,65 @@ class Objective:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, dim={self.dim}, sense={self.sense!r})"
+
+
+class ObjectiveWrapper(Objective):
+    """An objective that wraps another one, as ``gymnasium.Wrapper`` wraps an env.
+
+    The contract (``dim``, ``center``, ``sense``, ``name``, ``label``, :attr:`diagnostic_names`, :meth:`metadata`)
+    is the wrapped objective's, values and per-point statistics pass through unchanged, and any other attribute
+    (``simulated_steps``, ``shapes``, ``engine_choice``, ...) is read from the wrapped objective, so a wrapper
+    never hides what the objective it wraps offers. A subclass overrides ``_evaluate`` (and
+    ``_evaluate_with_diagnostics`` where the statistics change too) and calls ``self.objective``.
+
+    Example:
+        >>> import numpy as np
+        >>> class Sphere(Objective):
+        ...     simulated_steps = 0
+        ...     def __init__(self):
+        ...         super().__init__(dim=2, center=np.zeros(2), sense="min", name="sphere")
+        ...     def _evaluate(self, X):
+        ...         return (X**2).sum(axis=1)
+        >>> class Counted(ObjectiveWrapper):
+        ...     calls = 0
+        ...     def _evaluate(self, X):
+        ...         self.calls += 1
+        ...         return self.objective(X)
+        >>> f = Counted(Sphere())
+        >>> f(np.ones((3, 2))).tolist(), f.calls, f.name, f.simulated_steps, f.unwrapped.name
+        ([2.0, 2.0, 2.0], 1, 'sphere', 0, 'sphere')
+    """
+
+    def __init__(self, objective: Objective) -> None:
+        if not isinstance(objective, Objective):
+            raise TypeError(f"`objective` should be a landscape_gym Objective. Received {type(objective).__name__}")
+        super().__init__(dim=objective.dim, center=objective.center, sense=objective.sense, name=objective.name,
+                         label=objective.label)
+        self.objective = objective
+        """The wrapped objective."""
+        self.diagnostic_names = objective.diagnostic_names
+
+    def __getattr__(self, name: str) -> Any:
+        # Called only for attributes the wrapper itself lacks. Dunder names and `objective` (absent while a pickle
+        # is restored) are never forwarded.
+        if name.startswith("__") or name == "objective":
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        return getattr(self.objective, name)
+
+    @property
+    def unwrapped(self) -> Objective:
+        """The innermost objective, under every wrapper."""
+        inner = self.objective
+        return inner.unwrapped if isinstance(inner, ObjectiveWrapper) else inner
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        return self.objective(X)
+
+    def _evaluate_with_diagnostics(self, X: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        return self.objective.evaluate_with_diagnostics(X)
+
+    def metadata(self) -> dict[str, Any]:
+        return self.objective.metadata()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.objective!r})"
