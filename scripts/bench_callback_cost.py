@@ -92,10 +92,9 @@ class Size:
 
 
 def _factory(horizon: int) -> Any:
-    from landscape_gym.envs.factory import EnvFactory
+    from bench_envs import hopper
 
-    return EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=horizon,
-                      kwargs={"terminate_when_unhealthy": False})
+    return hopper(horizon, fixed_start=False)
 
 
 def _size(arch: list[int], args: argparse.Namespace, root: Path) -> Size:

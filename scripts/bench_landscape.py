@@ -83,7 +83,6 @@ import numpy as np
 PAPER_POINTS, PAPER_EPISODES, PAPER_STEPS = 100 * 100, 10, 400
 NAIVE_PAPER = "(a) naive at 400 steps x 10 episodes"
 """The baseline of the paper-scale columns: the naive loop at the paper's horizon and episodes per point."""
-NO_TERMINATION = {"terminate_when_unhealthy": False}  # every method simulates the same steps
 
 
 def _hms(seconds: float) -> str:
@@ -92,13 +91,6 @@ def _hms(seconds: float) -> str:
     if seconds < 3600:
         return f"{seconds / 60:.1f} min"
     return f"{seconds / 3600:.1f} h"
-
-
-def _fixed_start() -> tuple[Any, ...]:
-    """The nominal initial pose, the same every episode."""
-    from landscape_gym.envs.factory import deterministic_reset
-
-    return (deterministic_reset(seed=0),)
 
 
 def _parse(argv: list[str] | None) -> argparse.Namespace:
@@ -146,14 +138,13 @@ class Bench:
 
 
 def _setup(args: argparse.Namespace) -> Bench:
+    from bench_envs import hopper
     from stable_baselines3 import PPO
 
-    from landscape_gym.envs.factory import EnvFactory
     from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
-    factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=args.horizon, kwargs=NO_TERMINATION,
-                         wrappers=_fixed_start())
+    factory = hopper(args.horizon)
     model = PPO("MlpPolicy", factory(), device="cpu", seed=0)  # default net_arch: 64-64 tanh
     common = dict(n_episodes=PAPER_EPISODES, max_steps=args.horizon, check_determinism=False)
     objectives = {
@@ -171,15 +162,13 @@ def _naive_method(b: Bench, horizon: int, episodes: int, points: np.ndarray) -> 
     """(a): load each point into the model and call ``evaluate_policy`` with ``episodes`` episodes of ``horizon``
     control steps (early termination off, so every episode runs the horizon)."""
     import torch
+    from bench_envs import hopper
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from landscape_gym.envs.factory import EnvFactory
-
     model = b.model
     params = list(model.policy.mlp_extractor.policy_net.parameters()) + list(model.policy.action_net.parameters())
-    factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=horizon, kwargs=NO_TERMINATION,
-                         wrappers=_fixed_start())
+    factory = hopper(horizon)
     vec_env = DummyVecEnv([factory])
     center = b.objectives["fast"].center
 
@@ -232,6 +221,7 @@ def _trajectory_and_physics(b: Bench) -> dict[str, Callable[[], int]]:
     """(c) the open-loop fast path, and (d) the ``mj_step`` limit of the very same simulations: from the same
     initial state, (b)'s policy actions (recorded on (b)'s grid) and (c)'s action sequences, replayed."""
     import mujoco
+    from bench_envs import NO_TERMINATION
 
     from landscape_gym.grid.landscape import grid_coordinates
     from landscape_gym.objectives.trajectory import TrajectoryObjective
@@ -290,11 +280,12 @@ def _race(methods: dict[str, Callable[[], int]], repeats: int) -> dict[str, floa
 
 def _termination_length(b: Bench) -> tuple[float, int]:
     """Mean episode length of (b) on the grid with termination on, and the number of points measured."""
-    from landscape_gym.envs.factory import EnvFactory
+    from bench_envs import hopper
+
     from landscape_gym.grid.landscape import evaluate
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
-    factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=PAPER_STEPS, wrappers=_fixed_start())
+    factory = hopper(PAPER_STEPS, termination=True)
     f = SB3PolicyObjective(b.model, factory, engine="mujoco", threads=b.args.workers, n_episodes=PAPER_EPISODES,
                            max_steps=None, check_determinism=False)
     b.objectives["termination"] = f

@@ -41,7 +41,6 @@ import numpy as np
 
 PAPER_POINTS, PAPER_STEPS, PAPER_SECONDS = 100 * 100, 400, 20.0
 CORES = (2, 16, 64, 256)
-NO_TERMINATION = {"terminate_when_unhealthy": False}  # every episode runs its horizon
 EXTENT = 0.5
 
 
@@ -114,10 +113,9 @@ class Setup:
 
 
 def _factory(hz: int, horizon: int) -> Any:
-    from landscape_gym.envs.factory import EnvFactory, deterministic_reset
+    from bench_envs import hopper
 
-    return EnvFactory("Hopper-v5", control_hz=hz, max_episode_steps=horizon, kwargs=NO_TERMINATION,
-                      wrappers=(deterministic_reset(seed=0),))
+    return hopper(horizon, control_hz=hz)
 
 
 def _setup(args: argparse.Namespace) -> Setup:

@@ -121,16 +121,15 @@ def main(argv: list[str] | None = None) -> int:
     from landscape_gym.common.threads import pin_threads
 
     pin_threads(1)  # one torch/BLAS thread: the physics threads are the parallelism (see bench_landscape)
+    from bench_envs import hopper
     from bench_landscape import policy_actions  # scripts/, this script's folder
     from stable_baselines3 import PPO
 
-    from landscape_gym.envs.factory import EnvFactory, deterministic_reset
     from landscape_gym.grid.landscape import grid_coordinates
     from landscape_gym.grid.planes import random_plane
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
-    factory = EnvFactory("Hopper-v5", control_hz=20, max_episode_steps=args.horizon,
-                         kwargs={"terminate_when_unhealthy": False}, wrappers=(deterministic_reset(seed=0),))
+    factory = hopper(args.horizon)
     model = PPO("MlpPolicy", factory(), device="cpu", seed=0)
     f = SB3PolicyObjective(model, factory, engine="mujoco", threads=args.threads, n_episodes=10,
                            max_steps=args.horizon, check_determinism=False)
