@@ -49,9 +49,10 @@ from typing import Any
 import numpy as np
 
 from landscape_gym.analysis.health import check_probes
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.common.triggers import EveryN
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_seed
-from landscape_gym.grid.planes import NORMALIZATIONS, Plane, plane_from_directions, random_plane
+from landscape_gym.grid.planes import NORMALIZATIONS, Plane
 from landscape_gym.grid.slicing import check_grid, take_slice
 from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS
 
@@ -314,12 +315,9 @@ class CMAESLandscapeHook:
             axes = np.asarray(state.principal_axes(2), dtype=np.float64)
             if axes.shape != (center.size, 2):
                 raise RuntimeError(f"principal_axes(2) returned shape {axes.shape}, expected ({center.size}, 2)")
-            u = axes[:, 0] / np.linalg.norm(axes[:, 0])
-            v = axes[:, 1] - (axes[:, 1] @ u) * u
-            v = v / np.linalg.norm(v)
-            return plane_from_directions(center, u, v, kind="covariance", generation=int(state.generation))
+            return make_plane("covariance", center, axes=axes, info={"generation": int(state.generation)})
         if self.plane is None:  # drawn once, at the first slice
-            self.plane = random_plane(center, seed=self.seed, normalization=self.normalization)
+            self.plane = make_plane("random", center, seed=self.seed, normalization=self.normalization)
         return self.plane.at(center)
 
     def _extent(self, state: Any) -> Any:

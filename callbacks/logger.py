@@ -49,11 +49,12 @@ import gymnasium as gym
 import numpy as np
 
 from landscape_gym.analysis.health import check_probes
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.common.triggers import EveryN
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_seed, check_text
 from landscape_gym.envs.factory import as_env_factory, build_env
-from landscape_gym.grid.planes import BIAS_MODES, NORMALIZATIONS, Plane, random_plane
+from landscape_gym.grid.planes import BIAS_MODES, NORMALIZATIONS, Plane, normalization_shapes
 from landscape_gym.grid.slicing import check_grid
 from landscape_gym.plotting.color_scale import ColorScale
 from landscape_gym.wrappers.determinism import require_determinism
@@ -565,12 +566,12 @@ class LandscapeLogger:
             print(message)
 
     def _draw_plane(self, center: np.ndarray) -> Plane:
-        return random_plane(center, seed=self.seed, normalization=self.normalization, shapes=self._shapes(),
-                            bias=self.bias)
+        return make_plane("random", center, seed=self.seed, normalization=self.normalization, shapes=self._shapes(),
+                          bias=self.bias)
 
     def _shapes(self) -> list[tuple[int, ...]] | None:
         assert self.objective is not None
-        return self.objective.shapes if self.normalization in ("filter", "layer") else None
+        return normalization_shapes(self.objective, self.normalization)
 
     def _spec(self) -> SliceSpec:
         assert self.plane is not None

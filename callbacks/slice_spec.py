@@ -28,10 +28,11 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.common.atomic_files import atomic_write_files, npz_bytes
 from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.grid.landscape import grid_coordinates
-from landscape_gym.grid.planes import Plane, random_plane
+from landscape_gym.grid.planes import Plane
 from landscape_gym.grid.slicing import LandscapeSink, SliceResult, take_slice, uncounted
 
 __all__ = ["DIRECTIONS", "PLANE_FORMAT", "PlaneRecord", "SliceJob", "SliceSpec", "check_hessian_options",
@@ -81,9 +82,7 @@ def slice_analytics(objective: Any, center: np.ndarray, *, hessian: bool, plane_
     t0 = time.perf_counter()
     with isolated_global_state(), uncounted(objective):
         if hessian:
-            from landscape_gym.analysis.curvature import hessian_plane
-
-            plane = hessian_plane(objective, center, **hessian_options)
+            plane = make_plane("hessian", center, objective=objective, hessian_options=hessian_options)
             scalars.update(hessian_health(plane))
         else:
             plane = plane_at(center)
@@ -134,8 +133,8 @@ class SliceSpec:
     def plane_at(self, center: np.ndarray) -> Plane:
         """The plane of a slice around ``center``."""
         if self.renormalize:
-            return random_plane(center, seed=self.seed, normalization=self.normalization, shapes=self.shapes,
-                                bias=self.bias)
+            return make_plane("random", center, seed=self.seed, normalization=self.normalization, shapes=self.shapes,
+                              bias=self.bias)
         return self.plane.at(center)
 
     def analytics(self, objective: Any, center: np.ndarray) -> tuple[Plane, dict[str, float]]:

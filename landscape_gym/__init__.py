@@ -44,6 +44,7 @@ _PUBLIC: dict[str, str] = {
     "Plane": "landscape_gym.grid.planes",
     "random_plane": "landscape_gym.grid.planes",
     "eigenvector_plane": "landscape_gym.grid.planes",
+    "make_plane": "landscape_gym.analysis.plane_kinds",
     # taking, saving and loading a landscape
     "evaluate": "landscape_gym.grid.landscape",
     "Landscape": "landscape_gym.grid.landscape",
@@ -70,6 +71,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see (`X as X`: a re-export); at
     from landscape_gym.analysis import condition_number as condition_number
     from landscape_gym.analysis import hessian as hessian
     from landscape_gym.analysis import kappa_2d as kappa_2d
+    from landscape_gym.analysis.plane_kinds import make_plane as make_plane
     from landscape_gym.callbacks import CMAESLandscapeHook as CMAESLandscapeHook
     from landscape_gym.callbacks import LandscapeCallback as LandscapeCallback
     from landscape_gym.callbacks import LandscapeLogger as LandscapeLogger

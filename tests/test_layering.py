@@ -79,6 +79,7 @@ LAZY_FRAMEWORK_USERS: dict[str, tuple[str, ...]] = {
 LAZY_REEXPORTS: dict[str, tuple[str, ...]] = {
     "landscape_gym": (
         "landscape_gym.analysis",
+        "landscape_gym.analysis.plane_kinds",
         "landscape_gym.callbacks",
         "landscape_gym.cmaes",
         "landscape_gym.grid.planes",

@@ -16,7 +16,7 @@ import landscape_gym as lg
 PUBLIC = {
     "Objective", "PendulumTrajectory", "PendulumPolicy", "TrajectoryObjective", "SB3PolicyObjective",
     "TorchPolicyObjective", "make_env",
-    "Plane", "random_plane", "eigenvector_plane",
+    "Plane", "random_plane", "eigenvector_plane", "make_plane",
     "evaluate", "Landscape", "load_landscape", "load_run", "find_runs",
     "hessian", "condition_number", "kappa_2d",
     "landscape_figure", "save_figure",

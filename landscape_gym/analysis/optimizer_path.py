@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.common.validation import check_array, check_bool, check_choice, check_number, check_seed
-from landscape_gym.grid.planes import NORMALIZATIONS, Plane, pca_plane, random_plane
+from landscape_gym.grid.planes import NORMALIZATIONS, Plane
 
 __all__ = ["PATH_CENTERS", "PATH_PLANES", "PathProjection", "path_extent", "path_plane", "project_path"]
 
@@ -216,9 +217,9 @@ def path_plane(path: Any, kind: str = "pca", *, seed: int = 0, center: str = "fi
     if kind == "pca":
         if p.shape[0] < 3:
             raise ValueError(f"`path` should have at least 3 snapshots for a PCA plane. Received {p.shape[0]}")
-        plane = pca_plane(c, p)
+        plane = make_plane("pca", c, path=p)
     else:
-        plane = random_plane(c, seed=seed, normalization=normalization)
+        plane = make_plane("random", c, seed=seed, normalization=normalization)
     start = p[-1] if center == "first" else p[0]
     return _oriented(plane, start)
 

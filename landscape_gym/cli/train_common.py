@@ -110,10 +110,9 @@ def plane_slice(objective: Any, plane: str = "random", *, extent: float, resolut
 def random_directions(objective: Any, *, seed: int, normalization: str) -> Any:
     """The random :class:`~landscape_gym.grid.planes.Plane` of a slice around ``objective.center`` (filter and layer
     normalization read the objective's ``shapes``); the length of its ``u`` is how far a slice of extent 1 reaches."""
-    from landscape_gym.grid.planes import random_plane
+    from landscape_gym.analysis.plane_kinds import make_plane
 
-    shapes = getattr(objective, "shapes", None) if normalization in ("filter", "layer") else None
-    return random_plane(objective.center, seed=seed, normalization=normalization, shapes=shapes)
+    return make_plane("random", objective.center, objective=objective, seed=seed, normalization=normalization)
 
 
 def policy_objective(model: Any, make: Any, **kwargs: Any) -> Any:
@@ -130,11 +129,12 @@ def policy_objective(model: Any, make: Any, **kwargs: Any) -> Any:
 def _hessian_plane(objective: Any, point: Any, options: dict[str, Any]) -> tuple[Any, list[str]]:
     """:func:`~landscape_gym.analysis.curvature.hessian_plane` at ``point``, and the messages of its
     CurvatureWarnings."""
-    from landscape_gym.analysis.curvature import CurvatureWarning, hessian_plane
+    from landscape_gym.analysis.curvature import CurvatureWarning
+    from landscape_gym.analysis.plane_kinds import make_plane
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CurvatureWarning)
-        plane = hessian_plane(objective, point, pair="extremes", **options)
+        plane = make_plane("hessian", point, objective=objective, hessian_options={"pair": "extremes", **options})
     notes = []
     for w in caught:
         if issubclass(w.category, CurvatureWarning):

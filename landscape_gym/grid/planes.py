@@ -46,9 +46,11 @@ __all__ = [
     "EIGENVECTOR_PAIRS",
     "NORMALIZATIONS",
     "PLANE_NORMALIZATIONS",
+    "SHAPED_NORMALIZATIONS",
     "Plane",
     "check_directions",
     "eigenvector_plane",
+    "normalization_shapes",
     "pca_plane",
     "plane_from_directions",
     "random_plane",
@@ -56,6 +58,8 @@ __all__ = [
 
 NORMALIZATIONS: tuple[str, ...] = ("unit", "mean_length", "filter", "layer", "none")
 BIAS_MODES: tuple[str, ...] = ("zero", "copy")
+SHAPED_NORMALIZATIONS: tuple[str, ...] = ("filter", "layer")
+"""The normalizations that scale random directions by the parameters' tensor shapes."""
 PLANE_NORMALIZATIONS: tuple[str, ...] = (*NORMALIZATIONS, "custom")
 """What a :class:`Plane`'s ``normalization`` may say: one of :data:`NORMALIZATIONS`, or ``"custom"`` (given
 directions)."""
@@ -180,6 +184,12 @@ def _groups(shapes: Sequence[Sequence[int]], d: int, normalization: str) -> list
     if offset != d:
         raise ValueError(f"`shapes` should cover the {d} entries of `center`. They cover {offset}")
     return groups
+
+
+def normalization_shapes(objective: Any, normalization: str) -> Any:
+    """The tensor shapes ``normalization`` needs (``shapes`` of :func:`random_plane`): the objective's ``shapes`` for
+    filter and layer normalization, None for the others (and for an objective that has none)."""
+    return getattr(objective, "shapes", None) if normalization in SHAPED_NORMALIZATIONS else None
 
 
 def random_plane(

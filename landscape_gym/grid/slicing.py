@@ -56,7 +56,7 @@ from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.common.validation import check_bool, check_int, check_mapping, check_number, check_pair, check_path
 from landscape_gym.grid.chunk_store import _json_default
 from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates
-from landscape_gym.grid.planes import Plane, random_plane
+from landscape_gym.grid.planes import Plane, normalization_shapes, random_plane
 from landscape_gym.objectives.base import Objective, ObjectiveWrapper
 
 if TYPE_CHECKING:
@@ -326,8 +326,8 @@ def policy_landscape(model: Any, make_env: Any, *, resolution: int = 51, extent:
         f = SB3PolicyObjective(model, make_env, n_episodes=episodes, max_steps=max_steps,
                                deterministic=deterministic, seed=seed)
         try:
-            shapes = f.shapes if normalization in ("filter", "layer") else None
-            plane = random_plane(f.center, seed=seed, normalization=normalization, shapes=shapes)
+            plane = random_plane(f.center, seed=seed, normalization=normalization,
+                                 shapes=normalization_shapes(f, normalization))
             return take_slice(f, plane, extent=extent, resolution=resolution, batch_size=resolution,
                               progress=progress, center_name=center_name,
                               metadata={"kind": "policy", "algorithm": type(model).__name__}).landscape
