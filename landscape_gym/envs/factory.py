@@ -283,23 +283,12 @@ def describe_env_factory(factory: Callable[[], gym.Env]) -> dict[str, Any]:
     return out
 
 
-def as_env_factory(env: Any, env_kwargs: Mapping[str, Any] | None = None, name: str = "eval_env"
-                   ) -> Callable[[], gym.Env]:
-    """A zero-argument env factory from any of the ways to name an env:
-
-    - an env id (``"Hopper-v5"``): ``EnvFactory(env_id, kwargs=env_kwargs)``;
-    - a dotted path to a zero-argument factory (``"package.module:make_env"``): ``EnvFactory(base=path)``;
-    - a Gymnasium ``EnvSpec``, its JSON (``env.spec.to_json()``) or dict: the id, kwargs, time limit and wrapper
-      stack it records (:func:`landscape_gym.envs.specs.factory_from_spec`);
-    - an :class:`EnvFactory`, its :meth:`~EnvFactory.to_dict`, or ``{"factory": "module:qualname"}`` (what a
-      snapshot records for a user callable, :func:`describe_env_factory`);
-    - a user callable, as it is.
-
-    ``env_kwargs`` is refused with anything but an id.
-    """
+def _decoded(env: Any, name: str) -> Any:
+    """An env given as data (JSON text, a mapping, an ``EnvSpec``) as its factory; anything else as it is."""
     from gymnasium.envs.registration import EnvSpec
 
     from landscape_gym.envs import specs as env_specs
+
     if isinstance(env, str) and env.strip().startswith("{"):  # JSON: a spec (`env.spec.to_json()`) or a factory
         try:
             env = json.loads(env)
@@ -317,6 +306,26 @@ def as_env_factory(env: Any, env_kwargs: Mapping[str, Any] | None = None, name: 
             env = EnvFactory.from_dict(env)
     elif isinstance(env, EnvSpec):
         env = env_specs.factory_from_spec(env, name)
+    return env
+
+
+def as_env_factory(env: Any, env_kwargs: Mapping[str, Any] | None = None, name: str = "eval_env"
+                   ) -> Callable[[], gym.Env]:
+    """A zero-argument env factory from any of the ways to name an env:
+
+    - an env id (``"Hopper-v5"``): ``EnvFactory(env_id, kwargs=env_kwargs)``;
+    - a dotted path to a zero-argument factory (``"package.module:make_env"``): ``EnvFactory(base=path)``;
+    - a Gymnasium ``EnvSpec``, its JSON (``env.spec.to_json()``) or dict: the id, kwargs, time limit and wrapper
+      stack it records (:func:`landscape_gym.envs.specs.factory_from_spec`);
+    - an :class:`EnvFactory`, its :meth:`~EnvFactory.to_dict`, or ``{"factory": "module:qualname"}`` (what a
+      snapshot records for a user callable, :func:`describe_env_factory`);
+    - a user callable, as it is.
+
+    ``env_kwargs`` is refused with anything but an id.
+    """
+    from landscape_gym.envs import specs as env_specs
+
+    env = _decoded(env, name)
     if isinstance(env, str):
         if env_specs.is_dotted_path(env) and env not in gym.registry:
             env = env_specs.factory_from_path(env, name)

@@ -50,8 +50,8 @@ from landscape_gym.grid.planes import Plane
 from landscape_gym.objectives import diagnostics as diag
 from landscape_gym.objectives.base import Objective, check_sense
 
-__all__ = ["MAX_GRID_POINTS", "Landscape", "atomic_write_bytes", "check_landscape", "evaluate", "grid_coordinates",
-           "load_landscape", "package_versions"]
+__all__ = ["MAX_GRID_POINTS", "Landscape", "atomic_write_bytes", "check_landscape", "check_objective_and_plane",
+           "evaluate", "grid_coordinates", "load_landscape", "package_versions"]
 
 MAX_GRID_POINTS = 10**8
 """The most points a grid may have (800 MB of float64 values alone; a paper-scale grid has 10^4)."""
@@ -226,6 +226,33 @@ def _read_doc(path: Path) -> dict[str, Any]:
     return doc
 
 
+def _progress_bar(total: int, desc: str) -> Any:
+    """A tqdm progress bar over a grid's chunks."""
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="chunk")
+
+
+def _grid_fingerprint(plane: Plane, alpha: np.ndarray, beta: np.ndarray, obj_meta: dict[str, Any],
+                      batch_size: int) -> str:
+    """The chunk store's fingerprint of a grid: its plane, coordinates, objective and batch size."""
+    try:
+        return fingerprint([plane.center, plane.u, plane.v, alpha, beta], {**obj_meta, "batch_size": batch_size})
+    except TypeError as err:
+        raise TypeError(f"`objective.metadata()` should be plain JSON (it is fingerprinted): {err}") from err
+
+
+def check_objective_and_plane(objective: Any, plane: Any) -> None:
+    """An :class:`~landscape_gym.objectives.base.Objective` and a :class:`Plane` of its dimension, else an error
+    naming the argument."""
+    if not isinstance(objective, Objective):
+        raise TypeError(f"`objective` should be a landscape_gym Objective. Received {type(objective).__name__}")
+    if not isinstance(plane, Plane):
+        raise TypeError(f"`plane` should be a landscape_gym Plane. Received {type(plane).__name__}")
+    if plane.dim != objective.dim:
+        raise ValueError(f"`plane` has dimension {plane.dim} but the objective takes {objective.dim}")
+
+
 def check_landscape(landscape: Any, name: str = "landscape") -> Landscape:
     """``landscape`` itself if it is a :class:`Landscape`; else a ``TypeError`` naming the argument."""
     if not isinstance(landscape, Landscape):
@@ -360,12 +387,7 @@ def evaluate(
         >>> ls.values.shape, ls.center_value
         ((5, 5), 0.0)
     """
-    if not isinstance(objective, Objective):
-        raise TypeError(f"`objective` should be a landscape_gym Objective. Received {type(objective).__name__}")
-    if not isinstance(plane, Plane):
-        raise TypeError(f"`plane` should be a landscape_gym Plane. Received {type(plane).__name__}")
-    if plane.dim != objective.dim:
-        raise ValueError(f"`plane` has dimension {plane.dim} but the objective takes {objective.dim}")
+    check_objective_and_plane(objective, plane)
     batch_size = check_int(batch_size, "batch_size", low=1)
     backend = check_choice(backend, "backend", BACKENDS)
     workers = check_int(workers, "workers", low=1, optional=True)
@@ -382,11 +404,7 @@ def evaluate(
     obj_meta = objective.metadata()  # once: the fingerprint must not change while the grid runs
     store: ChunkStore | None = None
     computed = [0]
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(starts), desc=f"landscape {objective.name}", unit="chunk")
+    bar = _progress_bar(len(starts), f"landscape {objective.name}") if progress else None
 
     def points(c: int) -> np.ndarray:
         return _chunk_points(plane, alpha, beta, starts[c], starts[c] + sizes[c])
@@ -414,10 +432,7 @@ def evaluate(
         if store_dir is None:
             run((c, points(c)) for c in range(len(starts)))
         else:
-            try:
-                fp = fingerprint([plane.center, plane.u, plane.v, alpha, beta], {**obj_meta, "batch_size": batch_size})
-            except TypeError as err:
-                raise TypeError(f"`objective.metadata()` should be plain JSON (it is fingerprinted): {err}") from err
+            fp = _grid_fingerprint(plane, alpha, beta, obj_meta, batch_size)
             description = {"objective": objective.name, "resolution": [alpha.size, beta.size],
                            "extent": [float(alpha[-1]), float(beta[-1])], "batch_size": batch_size, "n_points": n}
             with ChunkStore.open(store_dir, fp, sizes, description=description, columns=grid_stats.columns) as store:

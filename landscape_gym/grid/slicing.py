@@ -55,7 +55,7 @@ import numpy as np
 from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.common.validation import check_bool, check_int, check_mapping, check_number, check_pair, check_path
 from landscape_gym.grid.chunk_store import _json_default
-from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates
+from landscape_gym.grid.landscape import Landscape, check_objective_and_plane, evaluate, grid_coordinates
 from landscape_gym.grid.planes import Plane, normalization_shapes, random_plane
 from landscape_gym.objectives.base import Objective, ObjectiveWrapper
 
@@ -168,6 +168,24 @@ class SliceResult:
     """Wall-clock seconds of the evaluation (what the sink gets as ``eval_seconds``)."""
 
 
+def _check_sink_arguments(sink: Any, step: Any, title: Any, extra_scalars: Any
+                          ) -> tuple[dict[str, float] | None, int | None]:
+    """What :func:`take_slice` hands its sink, checked: ``extra_scalars`` (str -> number) and ``step``."""
+    if title is not None and not isinstance(title, str):
+        raise ValueError(f"`title` should be None or a str. Received {title!r}")
+    if extra_scalars is not None:
+        extra_scalars = check_mapping(extra_scalars, "extra_scalars")
+        for key, value in extra_scalars.items():
+            if not isinstance(key, str) or not isinstance(value, numbers.Real):
+                raise ValueError(f"`extra_scalars` should map str names to numbers (inf and NaN allowed). Received "
+                                 f"{key!r}: {value!r}")
+    if sink is not None:
+        if not callable(getattr(sink, "log", None)):
+            raise TypeError(f"`sink` should have a `log(landscape, step, ...)` method. Received {type(sink).__name__}")
+        step = check_int(step, "step", low=0)
+    return extra_scalars, step
+
+
 def take_slice(
     objective: Objective,
     plane: Plane,
@@ -201,10 +219,7 @@ def take_slice(
     slice. Every argument is checked before any evaluation (``metadata`` must be plain JSON when it is saved:
     ``TypeError`` otherwise, as :meth:`Landscape.save <landscape_gym.grid.landscape.Landscape.save>` gives).
     """
-    if not isinstance(objective, Objective):
-        raise TypeError(f"`objective` should be a landscape_gym Objective. Received {type(objective).__name__}")
-    if not isinstance(plane, Plane):
-        raise TypeError(f"`plane` should be a landscape_gym Plane. Received {type(plane).__name__}")
+    check_objective_and_plane(objective, plane)
     grid_coordinates(extent, resolution)  # `extent` and `resolution`, before _row_length reads them
     metadata = check_mapping(metadata, "metadata")
     if center_name is not None:
@@ -216,18 +231,7 @@ def take_slice(
     save_to = check_path(save_to, "save_to", optional=True, what="path stem (of <stem>.npz and <stem>.json)")
     if save_to is not None:
         _check_json(metadata, "metadata")
-    if title is not None and not isinstance(title, str):
-        raise ValueError(f"`title` should be None or a str. Received {title!r}")
-    if extra_scalars is not None:
-        extra_scalars = check_mapping(extra_scalars, "extra_scalars")
-        for key, value in extra_scalars.items():
-            if not isinstance(key, str) or not isinstance(value, numbers.Real):
-                raise ValueError(f"`extra_scalars` should map str names to numbers (inf and NaN allowed). Received "
-                                 f"{key!r}: {value!r}")
-    if sink is not None:
-        if not callable(getattr(sink, "log", None)):
-            raise TypeError(f"`sink` should have a `log(landscape, step, ...)` method. Received {type(sink).__name__}")
-        step = check_int(step, "step", low=0)
+    extra_scalars, step = _check_sink_arguments(sink, step, title, extra_scalars)
     if batch_size is None:
         batch_size = _row_length(resolution)
     t0 = time.perf_counter()

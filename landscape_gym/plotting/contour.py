@@ -217,6 +217,36 @@ def _legend(fig: Figure, panels: list[Landscape], center: str | None, other: boo
     fig.legend(handles=marker_handles(name, other=other), loc="lower center", ncol=3, frameon=False)
 
 
+def _panel_mappings(landscapes: Sequence[Sequence[Landscape | None]], share_color: Any, scales: Sequence[str],
+                    levels: int, mappings: Sequence[Sequence[ColorMapping | None]] | None
+                    ) -> dict[tuple[int, int], ColorMapping | None]:
+    """Each panel's colour mapping: the one given in ``mappings``, else the one its ``share_color`` group shares
+    (built over the group's slices on the row's scale), else None (the panel's own)."""
+    keys = _share_groups(landscapes, share_color)
+    groups: dict[Any, list[Landscape]] = {}
+    for (i, j), key in keys.items():
+        member = landscapes[i][j]
+        if key is not None and member is not None:
+            groups.setdefault((key, scales[i]), []).append(member)
+    shared = {k: ColorMapping.over(v, k[1], levels=levels) for k, v in groups.items()}
+    out: dict[tuple[int, int], ColorMapping | None] = {}
+    for (i, j), key in keys.items():
+        given = mappings[i][j] if mappings is not None else None
+        out[i, j] = given if given is not None or key is None else shared.get((key, scales[i]))
+    return out
+
+
+def _hessian_row(fig: Figure, hessians: Sequence[np.ndarray | None], hessian_titles: Sequence[str] | None,
+                 rows: int, cols: int) -> None:
+    """The bottom row of a grid figure: one symlog Hessian heatmap per column (None: an empty panel)."""
+    for j, h in enumerate(hessians):
+        ax = fig.add_subplot(rows + 1, cols, rows * cols + j + 1)
+        if h is None:
+            ax.axis("off")
+            continue
+        draw_hessian(ax, h, title=None if hessian_titles is None else hessian_titles[j])
+
+
 @styled
 def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
                           row_labels: Sequence[str] | None = None, col_labels: Sequence[str] | None = None,
@@ -249,13 +279,7 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
     if len(scales) != rows:
         raise ValueError(f"`scale` should be one scale or one per row ({rows}). Received {scale!r}")
     scales = [_scale_of(s, log) for s in scales]
-    keys = _share_groups(landscapes, share_color)
-    groups: dict[Any, list[Landscape]] = {}
-    for (i, j), key in keys.items():
-        member = landscapes[i][j]
-        if key is not None and member is not None:
-            groups.setdefault((key, scales[i]), []).append(member)
-    shared = {k: ColorMapping.over(v, k[1], levels=levels) for k, v in groups.items()}
+    panel_mappings = _panel_mappings(landscapes, share_color, scales, levels, mappings)
     extra = 1 if hessians is not None else 0
     # At least 6.5 in wide: the title and the marker legend of one- or two-column grids fit.
     fig = new_figure(max(panel * cols + 0.9, 6.5), panel * (rows + extra) + 1.1)
@@ -267,27 +291,17 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
                 ax.axis("off")
                 continue
             drawn.append(ls)
-            mapping = mappings[i][j] if mappings is not None else None
-            if mapping is None and keys[i, j] is not None:
-                mapping = shared[keys[i, j], scales[i]]
             head = [col_labels[j]] if i == 0 and col_labels is not None else []
-            panel_title = titles[i][j] if titles is not None else None
-            if panel_title:
-                head.append(panel_title)
-            draw_contour(ax, ls, levels=levels, scale=scales[i], center=center, mapping=mapping,
+            head += [titles[i][j]] if titles is not None and titles[i][j] else []
+            draw_contour(ax, ls, levels=levels, scale=scales[i], center=center, mapping=panel_mappings[i, j],
                          title="\n".join(head) or None)
-            for point in (marks[i][j] if marks is not None else ()):
+            points = marks[i][j] if marks is not None else ()
+            for point in points:
                 mark_other(ax, float(point[0]), float(point[1]))
-                other = True
+            other = other or len(points) > 0
             if row_labels is not None and all(p is None for p in row[:j]):  # the row's first drawn panel
                 ax.set_ylabel(f"{row_labels[i]}\n{ax.get_ylabel()}")
-    if hessians is not None:
-        for j, h in enumerate(hessians):
-            ax = fig.add_subplot(rows + extra, cols, rows * cols + j + 1)
-            if h is None:
-                ax.axis("off")
-                continue
-            draw_hessian(ax, h, title=None if hessian_titles is None else hessian_titles[j])
+    _hessian_row(fig, hessians or [], hessian_titles, rows, cols)
     if title:
         fig.suptitle(title)
     if drawn:

@@ -64,6 +64,53 @@ def _gain(value: float | Sequence[float], name: str, nu: int) -> np.ndarray:
     return np.broadcast_to(arr, (nu,)).copy()
 
 
+def _actuated_joints(model: Any) -> list[int]:
+    """The joint each actuator drives; every actuator must drive a hinge or slide joint (one position each)."""
+    import mujoco
+
+    joint_ids = []
+    for a in range(int(model.nu)):
+        jid = int(model.actuator_trnid[a, 0])
+        if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT) or int(model.jnt_type[jid]) not in (
+            int(mujoco.mjtJoint.mjJNT_HINGE),
+            int(mujoco.mjtJoint.mjJNT_SLIDE),
+        ):
+            raise ValueError(
+                f"Actuator {model.actuator(a).name!r} does not drive a hinge or slide joint; "
+                "TargetStateActions needs one position per actuator"
+            )
+        joint_ids.append(jid)
+    return joint_ids
+
+
+def _target_bounds(model: Any, joint_ids: list[int], target_low: Any,
+                   target_high: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The target action space's bounds: the given ones, else the joint ranges (±π for an unlimited hinge, ±∞ for
+    an unlimited slide)."""
+    import mujoco
+
+    nu = len(joint_ids)
+    low = np.empty(nu)
+    high = np.empty(nu)
+    for a, jid in enumerate(joint_ids):
+        if model.jnt_limited[jid]:
+            low[a], high[a] = model.jnt_range[jid]
+        elif int(model.jnt_type[jid]) == int(mujoco.mjtJoint.mjJNT_HINGE):
+            low[a], high[a] = -np.pi, np.pi
+        else:
+            low[a], high[a] = -np.inf, np.inf
+    for name, given, default in (("target_low", target_low, low), ("target_high", target_high, high)):
+        if given is not None:
+            arr = _numbers(given, name, nu)
+            if np.isnan(arr).any():
+                raise ValueError(f"`{name}` should be a number or one number per actuator ({nu}). Received {given}")
+            default[:] = np.broadcast_to(arr, (nu,))
+    if not (low < high).all():
+        raise ValueError(f"`target_low` should be < `target_high` for every actuator. Received low={low}, "
+                         f"high={high}")
+    return low, high
+
+
 class TargetStateActions(gym.Wrapper[ObsType, np.ndarray, ObsType, np.ndarray], gym.utils.RecordConstructorArgs):
     """Actions are target joint positions ``q̄``; a PD controller turns them into clipped torques (§5).
 
@@ -114,8 +161,6 @@ class TargetStateActions(gym.Wrapper[ObsType, np.ndarray, ObsType, np.ndarray], 
             target_low: lower bound(s) of the target action space (default: joint ranges).
             target_high: upper bound(s) of the target action space (default: joint ranges).
         """
-        import mujoco
-
         unwrapped = require_mujoco(
             env,
             "TargetStateActions",
@@ -129,37 +174,9 @@ class TargetStateActions(gym.Wrapper[ObsType, np.ndarray, ObsType, np.ndarray], 
         nu = int(model.nu)
         if nu == 0:
             raise ValueError("The MuJoCo model has no actuators")
-        joint_ids = []
-        for a in range(nu):
-            jid = int(model.actuator_trnid[a, 0])
-            if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT) or int(model.jnt_type[jid]) not in (
-                int(mujoco.mjtJoint.mjJNT_HINGE),
-                int(mujoco.mjtJoint.mjJNT_SLIDE),
-            ):
-                raise ValueError(
-                    f"Actuator {model.actuator(a).name!r} does not drive a hinge or slide joint; "
-                    "TargetStateActions needs one position per actuator"
-                )
-            joint_ids.append(jid)
+        joint_ids = _actuated_joints(model)
         kp_arr, kd_arr = _gain(kp, "kp", nu), _gain(kd, "kd", nu)
-        low = np.empty(nu)
-        high = np.empty(nu)
-        for a, jid in enumerate(joint_ids):
-            if model.jnt_limited[jid]:
-                low[a], high[a] = model.jnt_range[jid]
-            elif int(model.jnt_type[jid]) == int(mujoco.mjtJoint.mjJNT_HINGE):
-                low[a], high[a] = -np.pi, np.pi
-            else:
-                low[a], high[a] = -np.inf, np.inf
-        for name, given, default in (("target_low", target_low, low), ("target_high", target_high, high)):
-            if given is not None:
-                arr = _numbers(given, name, nu)
-                if np.isnan(arr).any():
-                    raise ValueError(f"`{name}` should be a number or one number per actuator ({nu}). Received {given}")
-                default[:] = np.broadcast_to(arr, (nu,))
-        if not (low < high).all():
-            raise ValueError(f"`target_low` should be < `target_high` for every actuator. Received low={low}, "
-                             f"high={high}")
+        low, high = _target_bounds(model, joint_ids, target_low, target_high)
         gym.utils.RecordConstructorArgs.__init__(
             self, kp=kp, kd=kd, update=update, env_action=env_action, target_low=target_low, target_high=target_high
         )
