@@ -187,20 +187,7 @@ class CMAESLandscapeHook:
         """Failed slices (counts, messages; each also written to TensorBoard)."""
         self.owner: FolderOwner | None = None
         """The claim on ``log_dir`` while the hook runs (its own writer only); given back at :meth:`close`."""
-        if writer is None:
-            if log_dir is None:
-                raise ValueError("give `log_dir` (a TensorBoard folder) or `writer`")
-            self.owner = claim_folder(log_dir, "CMAESLandscapeHook", self.folder_in_use)
-            try:
-                writer = LandscapeTensorBoardWriter(self.owner.folder, color_limits=color_limits)
-            except BaseException:
-                self.owner.release()
-                raise
-            self._owned = True
-        else:
-            if color_limits != DEFAULT_COLOR_LIMITS:
-                raise ValueError("`color_limits` is for the hook's own writer; a shared `writer` has its own")
-            self._owned = False
+        writer = self._own_writer(log_dir, color_limits) if writer is None else self._shared(writer, color_limits)
         self.writer = writer
         self.save_dir = Path(save_dir) if save_dir is not None else Path(writer.log_dir) / "landscapes"
         self.trigger = EveryN(self.every_steps or self.every_generations, first=True)
@@ -217,6 +204,26 @@ class CMAESLandscapeHook:
         """The objective of the last state seen: the path is sliced on it at :meth:`close`."""
         self._recorded: int | None = None  # the generation recorded last
         self._path_done = False  # close() analysed the path
+
+    def _own_writer(self, log_dir: Path | None, color_limits: Any) -> LandscapeTensorBoardWriter:
+        """The hook's own TensorBoard writer in ``log_dir``, which the hook claims while it runs."""
+        if log_dir is None:
+            raise ValueError("give `log_dir` (a TensorBoard folder) or `writer`")
+        self.owner = claim_folder(log_dir, "CMAESLandscapeHook", self.folder_in_use)
+        try:
+            writer = LandscapeTensorBoardWriter(self.owner.folder, color_limits=color_limits)
+        except BaseException:
+            self.owner.release()
+            raise
+        self._owned = True
+        return writer
+
+    def _shared(self, writer: LandscapeTensorBoardWriter, color_limits: Any) -> LandscapeTensorBoardWriter:
+        """A writer shared with its owner, which keeps its own colour scale."""
+        if color_limits != DEFAULT_COLOR_LIMITS:
+            raise ValueError("`color_limits` is for the hook's own writer; a shared `writer` has its own")
+        self._owned = False
+        return writer
 
     snapshots = property(lambda self: self.path.snapshots, doc="With ``path=True``: the mean of every generation "
                          "seen (copies), in order.")

@@ -227,6 +227,23 @@ class LandscapeLogger:
         self.algorithm = self._algorithm_setting
         """What trains the attached policy (``algorithm``, else the attached model's or module's class name)."""
         self.folder_in_use = check_choice(folder_in_use, "folder_in_use", FOLDER_IN_USE)
+        self._take_slice_settings(every_timesteps, resolution, extent, n_episodes, max_steps, normalization, bias,
+                                  seed, deterministic, renormalize, directions, hessian_options, health, path,
+                                  path_every)
+        self._take_limits(max_overhead, max_eval_seconds, finish_timeout, wait_at_end, verbose, on_error, color_limits,
+                          mode, max_backlog, on_full)
+        self.save_model = bool(save_model)
+        self.at_start = bool(at_start)
+        self.at_end = bool(at_end)
+        self.extra_hparams = dict(hparams or {})
+        self.make_env = self._checked_eval_env(eval_env, env_kwargs)
+        self._init_state()
+
+    def _take_slice_settings(self, every_timesteps: int, resolution: Any, extent: Any, n_episodes: int,
+                             max_steps: int | None, normalization: str, bias: str, seed: int, deterministic: bool,
+                             renormalize: bool, directions: str, hessian_options: dict[str, Any] | None,
+                             health: Any, path: bool, path_every: int | None) -> None:
+        """What a slice is and when one is due (the constructor's arguments of the same names), checked."""
         self.every_timesteps = check_int(every_timesteps, "every_timesteps", low=1)
         self.resolution = check_grid(resolution, extent)
         self.extent = extent
@@ -244,6 +261,11 @@ class LandscapeLogger:
         every = max(1, self.every_timesteps // 4) if path_every is None else path_every
         self.path = PathRecorder(every) if check_bool(path, "path") else None
         """The optimizer's path (:class:`~landscape_gym.callbacks.path_recorder.PathRecorder`), None without it."""
+
+    def _take_limits(self, max_overhead: float | None, max_eval_seconds: float | None, finish_timeout: float | None,
+                     wait_at_end: bool, verbose: int, on_error: str, color_limits: Any, mode: str, max_backlog: int,
+                     on_full: str) -> None:
+        """How much a slice may cost and where it runs: the limits, the faults' policy, the runner."""
         # Fractions and seconds of 0 would skip every slice; None turns the limit off.
         self.max_overhead = check_number(max_overhead, "max_overhead", low=0, low_open=True, optional=True)
         self.max_eval_seconds = check_number(max_eval_seconds, "max_eval_seconds", low=0, low_open=True, optional=True)
@@ -256,18 +278,20 @@ class LandscapeLogger:
         self.runner = SliceRunner(self.faults, mode=mode, max_backlog=max_backlog, on_full=on_full,
                                   color_scale=scale, verbose=verbose)
         """Where the slices are taken (the worker, or here), with their results."""
-        self.save_model = bool(save_model)
-        self.at_start = bool(at_start)
-        self.at_end = bool(at_end)
-        self.extra_hparams = dict(hparams or {})
-        self.make_env = as_env_factory(eval_env, env_kwargs, name="eval_env")
-        probe = build_env(self.make_env, name="eval_env", kwargs_name="env_kwargs")
+
+    def _checked_eval_env(self, eval_env: Any, env_kwargs: dict[str, Any] | None) -> Callable[[], gym.Env]:
+        """The eval env's factory, once built to check it gives an env whose rollouts repeat."""
+        make_env = as_env_factory(eval_env, env_kwargs, name="eval_env")
+        probe = build_env(make_env, name="eval_env", kwargs_name="env_kwargs")
         if not isinstance(probe, gym.Env):
             raise TypeError(f"`eval_env` should give a gymnasium.Env. It gave {type(probe).__name__}")
         horizon = self.max_steps or (probe.spec.max_episode_steps if probe.spec is not None else None) or 50
         probe.close()
-        require_determinism(self.make_env, seed=self.seed, n_steps=min(int(horizon), 50), name="eval_env")
+        require_determinism(make_env, seed=self.seed, n_steps=min(int(horizon), 50), name="eval_env")
+        return make_env
 
+    def _init_state(self) -> None:
+        """What the logger holds while it runs: nothing attached, no slice due yet."""
         self.objective: Any = None
         """The attached objective (its center follows training; :meth:`attach`)."""
         self.model: Any = None

@@ -117,6 +117,29 @@ def _report(bar: Any, state: GenerationState, pop_mean: float) -> None:
                         evals=state.evaluations, steps=state.simulated_steps)
 
 
+def _check_resumable(checkpoint: Any, resume: Any) -> None:
+    if checkpoint is not None and not callable(checkpoint):
+        raise TypeError(f"`checkpoint` should be a callable taking a RunState. Received {checkpoint!r}")
+    if resume is not None and not isinstance(resume, RunState):
+        raise TypeError(f"`resume` should be a RunState (written by a `checkpoint`). Received {type(resume).__name__}")
+
+
+def _starting_point(x0: np.ndarray, resume: RunState | None
+                    ) -> tuple[dict[str, list[float]], np.ndarray, float, int, int]:
+    """History, best point, best (minimized) value, evaluations and generations so far: none, or the resumed run's."""
+    if resume is None:
+        return {k: [] for k in HISTORY_KEYS}, x0.copy(), math.inf, 0, 0
+    return ({k: list(resume.history[k]) for k in HISTORY_KEYS}, np.array(resume.best_x, dtype=np.float64),
+            float(resume.best_f), int(resume.evaluations), int(resume.generation))
+
+
+def _record(history: dict[str, list[float]], state: GenerationState, pop_mean: float) -> None:
+    """One generation's row of the history (:data:`HISTORY_KEYS`)."""
+    for key, value in zip(HISTORY_KEYS, (state.generation, state.evaluations, state.simulated_steps,
+                                         state.best_value, pop_mean, state.sigma), strict=True):
+        history[key].append(value)
+
+
 def run_cmaes(
     objective: Objective,
     *,
@@ -176,18 +199,9 @@ def run_cmaes(
         objective, sigma0, popsize, seed, variant, x0, hooks, options,
         {"max_generations": max_generations, "max_evaluations": max_evaluations,
          "max_simulated_steps": max_simulated_steps})
-    if checkpoint is not None and not callable(checkpoint):
-        raise TypeError(f"`checkpoint` should be a callable taking a RunState. Received {checkpoint!r}")
-    if resume is not None and not isinstance(resume, RunState):
-        raise TypeError(f"`resume` should be a RunState (written by a `checkpoint`). Received {type(resume).__name__}")
+    _check_resumable(checkpoint, resume)
     steps = _step_counter(objective, 0 if resume is None else int(resume.simulated_steps))
-    history: dict[str, list[float]] = {k: [] for k in HISTORY_KEYS}
-    best_x, best_f = x0.copy(), math.inf  # best_f in pycma's (minimized) sense
-    evaluations = generation = 0
-    if resume is not None:
-        history = {k: list(resume.history[k]) for k in HISTORY_KEYS}
-        best_x, best_f = np.array(resume.best_x, dtype=np.float64), float(resume.best_f)
-        evaluations, generation = int(resume.evaluations), int(resume.generation)
+    history, best_x, best_f, evaluations, generation = _starting_point(x0, resume)  # best_f: pycma's (minimized)
     stop: dict[str, Any] = {}
     bar = _progress_bar(objective, budget, progress, initial=generation)
     with preserved_numpy_rng(), single_threaded(import_torch=isinstance(objective, TorchObjective)):
@@ -210,9 +224,7 @@ def run_cmaes(
                     simulated_steps=steps(), objective=objective, covariance=opt.covariance(),
                 )
                 pop_mean = float(np.nanmean(values)) if np.isfinite(values).any() else math.nan
-                for key, value in zip(HISTORY_KEYS, (generation, evaluations, state.simulated_steps,
-                                                     state.best_value, pop_mean, state.sigma), strict=True):
-                    history[key].append(value)
+                _record(history, state, pop_mean)
                 _report(bar, state, pop_mean)
                 if any(hook(state) is False for hook in hooks):
                     stop = {"hook": generation}

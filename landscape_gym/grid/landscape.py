@@ -353,6 +353,76 @@ def _chunk_points(plane: Plane, alpha: np.ndarray, beta: np.ndarray, start: int,
     return plane.center + a.reshape(-1, 1) * plane.u + b.reshape(-1, 1) * plane.v
 
 
+class _GridRun:
+    """One :func:`evaluate` call's grid: the points of each chunk, and the values as the chunks finish (here, in a
+    pool of processes, or from a chunk store)."""
+
+    def __init__(self, objective: Objective, plane: Plane, alpha: np.ndarray, beta: np.ndarray, batch_size: int,
+                 backend: str, workers: int | None) -> None:
+        self.objective, self.plane, self.alpha, self.beta = objective, plane, alpha, beta
+        self.batch_size, self.backend, self.workers = batch_size, backend, workers
+        n = alpha.size * beta.size
+        self.flat = np.full(n, np.nan)
+        self.grid_stats = diag.GridStatistics(objective, n)  # per-point statistics: columns 1.. of a chunk's rows
+        self.starts = list(range(0, n, batch_size))
+        self.sizes = [min(batch_size, n - s) for s in self.starts]
+        self.obj_meta = objective.metadata()  # once: the fingerprint must not change while the grid runs
+        self.store: ChunkStore | None = None
+        self.computed = 0
+        self.bar: Any = None
+
+    def points(self, c: int) -> np.ndarray:
+        return _chunk_points(self.plane, self.alpha, self.beta, self.starts[c], self.starts[c] + self.sizes[c])
+
+    def on_loaded(self, c: int, vals: np.ndarray) -> None:
+        self.flat[self.starts[c]:self.starts[c] + self.sizes[c]] = self.grid_stats.put(self.starts[c], vals)
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def on_done(self, c: int, vals: np.ndarray) -> None:
+        expected = self.grid_stats.chunk_shape(self.sizes[c])
+        if vals.shape != expected:
+            raise RuntimeError(f"chunk {c}: the objective returned shape {vals.shape}, expected {expected}")
+        vals = np.where(np.isfinite(vals), vals, np.nan)
+        if self.store is not None:
+            self.store.write(c, vals)
+        self.computed += self.sizes[c]
+        self.on_loaded(c, vals)
+
+    def run(self, chunks: Iterator[tuple[int, np.ndarray]]) -> None:
+        run_chunks(self.grid_stats.function, chunks, self.on_done, backend=self.backend, workers=self.workers)
+
+    def fill(self, store_dir: Path | None, bar: Any) -> None:
+        """Every chunk's values: evaluated, or loaded from (and written to) the chunk store in ``store_dir``."""
+        self.bar = bar
+        if store_dir is None:
+            self.run((c, self.points(c)) for c in range(len(self.starts)))
+            return
+        alpha, beta = self.alpha, self.beta
+        fp = _grid_fingerprint(self.plane, alpha, beta, self.obj_meta, self.batch_size)
+        description = {"objective": self.objective.name, "resolution": [alpha.size, beta.size],
+                       "extent": [float(alpha[-1]), float(beta[-1])], "batch_size": self.batch_size,
+                       "n_points": alpha.size * beta.size}
+        with ChunkStore.open(store_dir, fp, self.sizes, description=description,
+                             columns=self.grid_stats.columns) as store:
+            self.store = store
+            store.fill(self.points, self.run, self.on_loaded)
+
+    def landscape(self, elapsed: float, metadata: dict[str, Any] | None, store_dir: Path | None) -> Landscape:
+        """The filled grid as a :class:`Landscape`, with its provenance."""
+        alpha, beta, flat = self.alpha, self.beta, self.flat
+        meta = {
+            "seed": self.plane.seed, "extent": [float(alpha[-1]), float(beta[-1])],
+            "resolution": [alpha.size, beta.size], "batch_size": self.batch_size, "backend": self.backend,
+            "eval_seconds": elapsed, "n_points": flat.size, "n_evaluated_now": self.computed,
+            "n_failed": int(np.count_nonzero(np.isnan(flat))), "n_pending": 0, "versions": package_versions(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **(metadata or {}),
+        }
+        return Landscape(values=flat.reshape(alpha.size, beta.size), alpha=alpha, beta=beta, plane=self.plane,
+                         sense=self.objective.sense, label=self.objective.label, objective=self.obj_meta,
+                         metadata=meta, diagnostics=self.grid_stats.finish((alpha.size, beta.size), where=store_dir))
+
+
 def evaluate(
     objective: Objective,
     plane: Plane,
@@ -396,58 +466,12 @@ def evaluate(
     metadata = check_mapping(metadata, "metadata")
     alpha, beta = grid_coordinates(extent, resolution)
     _check_grid_fits(plane, alpha, beta, batch_size)
-    n = alpha.size * beta.size
-    flat = np.full(n, np.nan)
-    grid_stats = diag.GridStatistics(objective, n)  # per-point statistics: columns 1.. of a chunk's rows
-    starts = list(range(0, n, batch_size))
-    sizes = [min(batch_size, n - s) for s in starts]
-    obj_meta = objective.metadata()  # once: the fingerprint must not change while the grid runs
-    store: ChunkStore | None = None
-    computed = [0]
-    bar = _progress_bar(len(starts), f"landscape {objective.name}") if progress else None
-
-    def points(c: int) -> np.ndarray:
-        return _chunk_points(plane, alpha, beta, starts[c], starts[c] + sizes[c])
-
-    def on_loaded(c: int, vals: np.ndarray) -> None:
-        flat[starts[c]:starts[c] + sizes[c]] = grid_stats.put(starts[c], vals)
-        if bar is not None:
-            bar.update(1)
-
-    def on_done(c: int, vals: np.ndarray) -> None:
-        if vals.shape != grid_stats.chunk_shape(sizes[c]):
-            raise RuntimeError(f"chunk {c}: the objective returned shape {vals.shape}, expected "
-                               f"{grid_stats.chunk_shape(sizes[c])}")
-        vals = np.where(np.isfinite(vals), vals, np.nan)
-        if store is not None:
-            store.write(c, vals)
-        computed[0] += sizes[c]
-        on_loaded(c, vals)
-
-    def run(chunks: Iterator[tuple[int, np.ndarray]]) -> None:
-        run_chunks(grid_stats.function, chunks, on_done, backend=backend, workers=workers)
-
+    grid = _GridRun(objective, plane, alpha, beta, batch_size, backend, workers)
     t0 = time.perf_counter()
+    bar = _progress_bar(len(grid.starts), f"landscape {objective.name}") if progress else None
     try:
-        if store_dir is None:
-            run((c, points(c)) for c in range(len(starts)))
-        else:
-            fp = _grid_fingerprint(plane, alpha, beta, obj_meta, batch_size)
-            description = {"objective": objective.name, "resolution": [alpha.size, beta.size],
-                           "extent": [float(alpha[-1]), float(beta[-1])], "batch_size": batch_size, "n_points": n}
-            with ChunkStore.open(store_dir, fp, sizes, description=description, columns=grid_stats.columns) as store:
-                store.fill(points, run, on_loaded)
+        grid.fill(store_dir, bar)
     finally:
         if bar is not None:
             bar.close()
-    elapsed = time.perf_counter() - t0
-
-    meta = {
-        "seed": plane.seed, "extent": [float(alpha[-1]), float(beta[-1])], "resolution": [alpha.size, beta.size],
-        "batch_size": batch_size, "backend": backend, "eval_seconds": elapsed, "n_points": n,
-        "n_evaluated_now": computed[0], "n_failed": int(np.count_nonzero(np.isnan(flat))), "n_pending": 0,
-        "versions": package_versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **(metadata or {}),
-    }
-    return Landscape(values=flat.reshape(alpha.size, beta.size), alpha=alpha, beta=beta, plane=plane,
-                     sense=objective.sense, label=objective.label, objective=obj_meta, metadata=meta,
-                     diagnostics=grid_stats.finish((alpha.size, beta.size), where=store_dir))
+    return grid.landscape(time.perf_counter() - t0, metadata, store_dir)

@@ -24,7 +24,19 @@ from landscape_gym.envs.factory import describe_env_factory
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.diagnostics import POINT_STATISTICS, point_statistics
 
-__all__ = ["EpisodeObjective"]
+__all__ = ["EpisodeObjective", "episode_limit"]
+
+
+def episode_limit(probe: Any, max_steps: int | None, env_name: str) -> int:
+    """``max_steps``, else the env's ``max_episode_steps``; neither is a ``ValueError`` (and the probe env is closed).
+
+    ``env_name`` names the env in the message (``"env"``, ``"eval env"``)."""
+    if max_steps is None:
+        max_steps = getattr(probe.spec, "max_episode_steps", None) if probe.spec is not None else None
+        if max_steps is None:
+            probe.close()
+            raise ValueError(f"`max_steps` is required: the {env_name} has no max_episode_steps")
+    return int(max_steps)
 
 
 class EpisodeObjective(Objective):

@@ -67,7 +67,7 @@ from landscape_gym.common.threads import torch_threads
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_mapping, check_seed
 from landscape_gym.engines import ENGINES, EngineChoice, RolloutEngine, RolloutResult
 from landscape_gym.envs.factory import as_env_factory, build_env
-from landscape_gym.objectives.episodes import EpisodeObjective
+from landscape_gym.objectives.episodes import EpisodeObjective, episode_limit
 from landscape_gym.objectives.sb3_actor import (
     BatchedActor,
     _algorithm_name,
@@ -218,11 +218,7 @@ class SB3PolicyObjective(EpisodeObjective):
                 f"`deterministic=False` is not available for this actor ({self._actor.algorithm}: "
                 "a deterministic actor or gSDE); use deterministic=True"
             )
-        if max_steps is None:
-            max_steps = getattr(probe.spec, "max_episode_steps", None) if probe.spec is not None else None
-            if max_steps is None:
-                raise ValueError("`max_steps` is required: the eval env has no max_episode_steps")
-        self.max_steps = int(max_steps)
+        self.max_steps = episode_limit(probe, max_steps, "eval env")
         self.deterministic = bool(deterministic)
         self.noise_seed = self.seed if noise_seed is None else noise_seed
         self.env_id = probe.spec.id if probe.spec is not None else type(probe.unwrapped).__name__

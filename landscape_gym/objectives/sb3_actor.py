@@ -471,7 +471,7 @@ def observation_layout(env_space: gym.Space, policy_space: gym.Space
     return None, transpose
 
 
-def policy_module_class() -> type:
+def policy_module_class() -> type:  # noqa: C901  (the methods of the class it defines count in its complexity)
     """``SB3PolicyModule``, made on first use (torch is not imported before): an SB3 policy's action computation as a
     ``torch.nn.Module`` (see the module docstring). Pickles by reference (``landscape_gym.objectives.sb3_actor.
     SB3PolicyModule``, which this module's ``__getattr__`` makes in a fresh process)."""

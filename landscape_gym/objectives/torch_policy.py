@@ -78,7 +78,7 @@ from landscape_gym.common.validation import (
 )
 from landscape_gym.engines import ENGINES, EngineChoice, RolloutEngine, RolloutResult
 from landscape_gym.envs.factory import as_env_factory, build_env
-from landscape_gym.objectives.episodes import EpisodeObjective
+from landscape_gym.objectives.episodes import EpisodeObjective, episode_limit
 from landscape_gym.objectives.sb3_actor import digest
 
 __all__ = ["BATCHINGS", "OUTPUTS", "FrozenObsNormalization", "TorchPolicyObjective"]
@@ -339,38 +339,14 @@ class TorchPolicyObjective(EpisodeObjective):
         if not self.deterministic and self.output != "distribution":
             raise ValueError(f"`deterministic=False` needs output='distribution' (a module returning "
                              f"{self.output!r} has no action noise); use deterministic=True")
-        named = list(module.named_parameters())
-        if not named:
-            raise ValueError("`module` should have parameters (it has none to span a landscape)")
-        self.param_names = _selected(named, params)
-        by_name = dict(named)
-        self._shapes = [tuple(int(s) for s in by_name[n].shape) for n in self.param_names]
-        self._dtypes = [by_name[n].dtype for n in self.param_names]
-        if not all(d.is_floating_point for d in self._dtypes):
-            raise ValueError("`params` should select floating-point parameters only")
+        self._select_parameters(module, params)
         self._module: Any = module
         self.make_env = as_env_factory(env, check_mapping(env_kwargs, "env_kwargs"), name="env")
         probe = build_env(self.make_env, name="env", kwargs_name="env_kwargs")
-        observation_space, action_space = probe.observation_space, probe.action_space
-        if not isinstance(observation_space, gym.spaces.Box):
-            raise ValueError(f"`env` should have a Box observation space (any shape). It has {observation_space}")
-        if not isinstance(action_space, gym.spaces.Box | gym.spaces.Discrete):
-            raise ValueError(f"`env` should have a Box or Discrete action space. It has {action_space}")
-        self.observation_space: gym.spaces.Box = observation_space
-        self.action_space: gym.spaces.Box | gym.spaces.Discrete = action_space
+        self._take_spaces(probe)
         self._freeze()
-        if self.batching == "stacked" and self._stacked is None:
-            raise ValueError(f"`batching='stacked'` is not available for this module: {self.batching_reason}; "
-                             f"allowed `batching`: {BATCHINGS}")
-        if self.output == "q_values" and not isinstance(self.action_space, gym.spaces.Discrete):
-            raise ValueError(f"`output='q_values'` needs a Discrete action space (the greedy argmax). The env's is "
-                             f"{self.action_space}")
-        if max_steps is None:
-            max_steps = getattr(probe.spec, "max_episode_steps", None) if probe.spec is not None else None
-            if max_steps is None:
-                probe.close()
-                raise ValueError("`max_steps` is required: the env has no max_episode_steps")
-        self.max_steps = int(max_steps)
+        self._check_output()
+        self.max_steps = episode_limit(probe, max_steps, "env")
         self.noise_seed = self.seed if noise_seed is None else noise_seed
         self.env_id = probe.spec.id if probe.spec is not None else type(probe.unwrapped).__name__
         name = f"{type(module).__name__.lower()}-policy-{self.env_id}"
@@ -391,6 +367,37 @@ class TorchPolicyObjective(EpisodeObjective):
         vec = self.parameters()
         super().__init__(dim=vec.size, center=vec if center is None else center, sense="max", name=name,
                          label="mean return")
+
+    def _select_parameters(self, module: Any, params: Sequence[str] | str | None) -> None:
+        """The parameters that span the landscape (``params``: all by default), with their shapes and dtypes."""
+        named = list(module.named_parameters())
+        if not named:
+            raise ValueError("`module` should have parameters (it has none to span a landscape)")
+        self.param_names = _selected(named, params)
+        by_name = dict(named)
+        self._shapes = [tuple(int(s) for s in by_name[n].shape) for n in self.param_names]
+        self._dtypes = [by_name[n].dtype for n in self.param_names]
+        if not all(d.is_floating_point for d in self._dtypes):
+            raise ValueError("`params` should select floating-point parameters only")
+
+    def _take_spaces(self, probe: gym.Env) -> None:
+        """The env's spaces: a Box of observations (any shape), Box or Discrete actions."""
+        observation_space, action_space = probe.observation_space, probe.action_space
+        if not isinstance(observation_space, gym.spaces.Box):
+            raise ValueError(f"`env` should have a Box observation space (any shape). It has {observation_space}")
+        if not isinstance(action_space, gym.spaces.Box | gym.spaces.Discrete):
+            raise ValueError(f"`env` should have a Box or Discrete action space. It has {action_space}")
+        self.observation_space: gym.spaces.Box = observation_space
+        self.action_space: gym.spaces.Box | gym.spaces.Discrete = action_space
+
+    def _check_output(self) -> None:
+        """The batching asked for is available, and Q-values come with discrete actions."""
+        if self.batching == "stacked" and self._stacked is None:
+            raise ValueError(f"`batching='stacked'` is not available for this module: {self.batching_reason}; "
+                             f"allowed `batching`: {BATCHINGS}")
+        if self.output == "q_values" and not isinstance(self.action_space, gym.spaces.Discrete):
+            raise ValueError(f"`output='q_values'` needs a Discrete action space (the greedy argmax). The env's is "
+                             f"{self.action_space}")
 
     # -- the module side -------------------------------------------------------------------------------
     def _freeze(self) -> None:

@@ -147,6 +147,30 @@ def _inspect(probe: Any, *, control_hz: float | None, own_env: bool, horizon_ste
     return space, None if dt is None else float(dt), int(horizon_steps)
 
 
+def _check_horizon(horizon_steps: Any, horizon_s: Any) -> tuple[int | None, float | None]:
+    """Exactly one of ``horizon_steps`` (an int >= 1) and ``horizon_s`` (seconds > 0)."""
+    if (horizon_steps is None) == (horizon_s is None):
+        raise ValueError(
+            f"Give exactly one of `horizon_steps` and `horizon_s`. Received {horizon_steps!r} and {horizon_s!r}"
+        )
+    if horizon_steps is not None:
+        return check_int(horizon_steps, "horizon_steps", low=1), None
+    return None, check_number(horizon_s, "horizon_s", low=0, low_open=True)
+
+
+def _check_knots(n_knots: Any, parameterization: str) -> bool:
+    """``n_knots`` is given exactly with the spline parameterizations; True for those."""
+    spline = parameterization in ("spline", "pd_spline")
+    if n_knots is not None and not spline:
+        raise ValueError(
+            f"`n_knots` is used only with parameterization 'spline' or 'pd_spline'. Received {n_knots!r} "
+            f"with {parameterization!r}"
+        )
+    if spline and n_knots is None:
+        raise ValueError(f"`n_knots` is required with parameterization {parameterization!r}")
+    return spline
+
+
 class TrajectoryObjective(Objective):
     """The return of an open-loop action sequence from a fixed initial state; ``K`` sequences per call.
 
@@ -213,22 +237,8 @@ class TrajectoryObjective(Objective):
     ) -> None:
         parameterization = check_choice(parameterization, "parameterization", PARAMETERIZATIONS)
         engine = check_choice(engine, "engine", ENGINES)
-        if (horizon_steps is None) == (horizon_s is None):
-            raise ValueError(
-                f"Give exactly one of `horizon_steps` and `horizon_s`. Received {horizon_steps!r} and {horizon_s!r}"
-            )
-        if horizon_steps is not None:
-            horizon_steps = check_int(horizon_steps, "horizon_steps", low=1)
-        else:
-            horizon_s = check_number(horizon_s, "horizon_s", low=0, low_open=True)
-        spline = parameterization in ("spline", "pd_spline")
-        if n_knots is not None and not spline:
-            raise ValueError(
-                f"`n_knots` is used only with parameterization 'spline' or 'pd_spline'. Received {n_knots!r} "
-                f"with {parameterization!r}"
-            )
-        if spline and n_knots is None:
-            raise ValueError(f"`n_knots` is required with parameterization {parameterization!r}")
+        horizon_steps, horizon_s = _check_horizon(horizon_steps, horizon_s)
+        spline = _check_knots(n_knots, parameterization)
         threads = check_int(threads, "threads", low=1, optional=True)
         seed = check_seed(seed)
         control_hz = check_number(control_hz, "control_hz", low=0, low_open=True, optional=True)
@@ -267,10 +277,9 @@ class TrajectoryObjective(Objective):
         self._spline: np.ndarray | None = None
         rows = self.horizon_steps  # rows of the parameter layout (n_knots, action_dim) or (H, action_dim)
         if spline:
-            rows = check_int(n_knots, "n_knots")
+            rows = self.n_knots = check_int(n_knots, "n_knots")
             if not 2 <= rows <= self.horizon_steps:
                 raise ValueError(f"`n_knots` should be in [2, horizon_steps={self.horizon_steps}]. Received {n_knots}")
-            self.n_knots = rows
             self._spline = catmull_rom_matrix(rows, self.horizon_steps)
         self.seed = seed
         self.clip_actions = clip_actions

@@ -292,7 +292,8 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
                 continue
             drawn.append(ls)
             head = [col_labels[j]] if i == 0 and col_labels is not None else []
-            head += [titles[i][j]] if titles is not None and titles[i][j] else []
+            panel_title = titles[i][j] if titles is not None else None
+            head += [panel_title] if panel_title else []
             draw_contour(ax, ls, levels=levels, scale=scales[i], center=center, mapping=panel_mappings[i, j],
                          title="\n".join(head) or None)
             points = marks[i][j] if marks is not None else ()
