@@ -616,7 +616,7 @@ LG_ROWS: list[Row] = [
     ("lg.run_cmaes progress str", lambda: lg.run_cmaes(_quadratic(), sigma0=0.1, max_generations=1, progress="no"),
      ValueError, rf"`progress` {IS_BOOL}"),
     ("lg.landscape_figure not a landscape", lambda: lg.landscape_figure(np.zeros((3, 3))), TypeError,
-     r"`landscape` should be a Landscape \(from evaluate or load_landscape\)\. Received ndarray"),
+     r"`landscape` should be a landscape_gym Landscape \(from evaluate or load_landscape\)\. Received ndarray"),
     ("lg.landscape_figure log str", lambda: lg.landscape_figure(_landscape(), log="no"), ValueError,
      rf"`log` {IS_BOOL}"),
     ("lg.landscape_figure dpi 0", lambda: lg.landscape_figure(_landscape(), dpi=0), ValueError,

@@ -138,3 +138,13 @@ def test_renamed_keywords_keeps_the_signature(fresh_warnings):
     assert list(inspect.signature(f).parameters) == ["new"]
     with pytest.warns(DeprecationWarning, match="`old=` of .*f\\(\\).*use `new=`"):
         assert f(old=5) == 5
+
+
+def test_the_01_log_keyword_of_the_contour_figures_is_scale_log(fresh_warnings):
+    f = lg.PendulumTrajectory(horizon=10)
+    ls = lg.evaluate(f, lg.random_plane(f.center, seed=0), extent=0.5, resolution=5)
+    with pytest.warns(DeprecationWarning, match='`log=` of the contour figures.*use `scale="log"`'):
+        old = lg.landscape_figure(ls, log=True)
+    new = lg.landscape_figure(ls, scale="log")
+    assert [ax.get_label() for ax in old.axes] == [ax.get_label() for ax in new.axes]
+    assert old.axes[0].collections[0].norm.__class__.__name__ == "LogNorm"

@@ -23,8 +23,9 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from landscape_gym.common.deprecation import warn_deprecated
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_pair
-from landscape_gym.grid.landscape import Landscape
+from landscape_gym.grid.landscape import Landscape, check_landscape
 from landscape_gym.plotting.hessian import draw_hessian
 from landscape_gym.plotting.scales import SCALES, ColorMapping
 from landscape_gym.plotting.style import (
@@ -54,8 +55,9 @@ BETA_LABEL = r"$\beta$ (along $\mathbf{v}$)"
 
 
 def _scale_of(scale: str, log: bool | None) -> str:
-    if log is not None:  # the older spelling: log=True is scale="log"
-        return "log" if log else scale
+    if log is not None:  # the 0.1 spelling, deprecated: log=True is scale="log"
+        warn_deprecated("`log=` of the contour figures", '`scale="log"` (or "linear", "symlog", "auto")')
+        return "log" if check_bool(log, "log") else scale
     return check_choice(scale, "scale", SCALES)
 
 
@@ -68,7 +70,7 @@ def draw_contour(ax: Any, landscape: Landscape, *, levels: int = 20, scale: str 
     Args:
         scale: ``"linear"``, ``"log"`` (the gap to the best value on a log scale: a valley whose walls climb by
             decades), ``"symlog"`` or ``"auto"`` (log where the gaps span more than two decades);
-            ``log=True`` is ``scale="log"``.
+            ``log=True`` (deprecated, goes in 0.3) is ``scale="log"``.
         color_limits: ``(lo, hi)`` in the units shown (gaps for ``"log"``): slices drawn with the same limits
             share their colours; values outside take the colour of the nearest limit.
         mapping: a :class:`ColorMapping` built over several slices (overrides ``scale``/``color_limits``).
@@ -120,9 +122,7 @@ def landscape_figure(landscape: Landscape, title: str | None = None, *, scale: s
     run). Default: the slice's own range. The surface's height is in the colour scale's units (log10 of the
     gap with ``scale="log"``).
     """
-    if not isinstance(landscape, Landscape):
-        raise TypeError("`landscape` should be a Landscape (from evaluate or load_landscape). "
-                        f"Received {type(landscape).__name__}")
+    check_landscape(landscape)
     for name, text in (("title", title), ("center", center)):
         if text is not None and not isinstance(text, str):
             raise TypeError(f"`{name}` should be None or a str. Received {text!r}")

@@ -33,7 +33,7 @@ import numpy as np
 from matplotlib.colors import LogNorm, Normalize, SymLogNorm
 
 from landscape_gym.common.validation import check_choice, check_int, check_number
-from landscape_gym.plotting.color_scale import check_color_limits
+from landscape_gym.plotting.color_scale import check_color_limits, value_range
 
 __all__ = ["AUTO_LOG_DECADES", "FLAT_FRACTION", "SCALES", "ColorMapping", "choose_scale", "choose_shared_scale",
            "color_coverage"]
@@ -168,10 +168,7 @@ class ColorMapping:
             norm: Normalize = LogNorm(lo, hi, clip=False)
             lv = np.geomspace(lo, hi, levels + 1)
         else:
-            lo, hi = (float(shown.min()), float(shown.max())) if shown.size else (0.0, 1.0)
-            if hi <= lo:
-                pad = max(0.5, abs(lo) * 1e-6)
-                lo, hi = lo - pad, hi + pad
+            lo, hi = value_range(landscapes) or (0.0, 1.0)  # a flat range widened, as every colour scale's
             if color_limits is not None:
                 lo, hi = color_limits
             if scale == "symlog":
