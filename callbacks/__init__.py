@@ -2,6 +2,9 @@
 
 * :class:`LandscapeLogger` - landscapes from any training loop: ``logger.step(global_step, policy)`` with a torch
   module; the worker, cadence, faults, files and TensorBoard layout of every adapter below (:mod:`.logger`).
+* :class:`SliceSettings`, :class:`Cadence`, :class:`Analytics`, :class:`Storage`, :class:`Execution` - the logger's
+  and the callback's settings in groups (``slices=``, ``cadence=``, ...), beside the plain keywords
+  (:mod:`.settings`).
 * :class:`LandscapeCallback` - a Stable-Baselines3 callback, a thin adapter over the logger: a 2D slice of the
   return landscape around the policy every N timesteps, into the run's TensorBoard (:mod:`.sb3`).
 * :class:`CMAESLandscapeHook` - the same for the trajectory CMA-ES driver's per-generation hook
@@ -35,6 +38,7 @@ from .background import MODES, ON_FULL
 from .cmaes_hook import CMAESLandscapeHook
 from .faults import ON_ERROR, LandscapeWarning, SliceError, SliceFaults
 from .logger import LandscapeLogger
+from .settings import Analytics, Cadence, Execution, SliceSettings, Storage
 from .snapshot import load_snapshot_document
 from .tensorboard import SCALAR_TAGS, TAGS, LandscapeTensorBoardWriter, landscape_scalars
 
@@ -44,13 +48,18 @@ __all__ = [
     "ON_FULL",
     "SCALAR_TAGS",
     "TAGS",
+    "Analytics",
     "CMAESLandscapeHook",
+    "Cadence",
+    "Execution",
     "LandscapeCallback",
     "LandscapeLogger",
     "LandscapeTensorBoardWriter",
     "LandscapeWarning",
     "SliceError",
     "SliceFaults",
+    "SliceSettings",
+    "Storage",
     "landscape_scalars",
     "load_snapshot_document",
 ]

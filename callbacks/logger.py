@@ -65,11 +65,22 @@ from .overhead import OverheadBudget
 from .path_recorder import PathRecorder
 from .run_folder import FOLDER_IN_USE, FolderOwner, check_folder, claim_folder, make_writer
 from .runner import SliceRunner
+from .settings import Analytics, Cadence, Execution, SliceSettings, Storage, accepts_groups
 from .slice_spec import DIRECTIONS, SliceSpec, check_hessian_options
 from .snapshot import logger_hparams, logger_settings, save_snapshot_job
 from .tensorboard import LandscapeTensorBoardWriter
 
 __all__ = ["LandscapeLogger"]
+
+
+def _check_destinations(log_dir: Any, save_dir: Any, writer: Any) -> tuple[Path | None, Path | None, Any]:
+    """``log_dir`` and ``save_dir`` as folders, and ``writer`` (a SummaryWriter) only without ``log_dir``."""
+    if writer is not None and log_dir is not None:
+        raise ValueError("give `log_dir` or `writer`, not both (the writer's run folder is the landscapes' folder)")
+    if writer is not None and not callable(getattr(writer, "get_logdir", None)):
+        raise ValueError(f"`writer` should be None or a torch.utils.tensorboard.SummaryWriter. Received "
+                         f"{type(writer).__name__}")
+    return check_folder(log_dir, "log_dir"), check_folder(save_dir, "save_dir"), writer
 
 
 class LandscapeLogger:
@@ -142,6 +153,10 @@ class LandscapeLogger:
             ``run-<k>`` sub-folder).
         verbose: 1 prints one line per slice and every skipped or failed one.
         owner: the name warnings and errors give this logger (the SB3 adapter says ``"LandscapeCallback"``).
+        slices, cadence, analytics, storage, execution: the same settings in groups
+            (:mod:`landscape_gym.callbacks.settings`: :class:`~landscape_gym.callbacks.settings.SliceSettings`,
+            ``Cadence``, ``Analytics``, ``Storage``, ``Execution``), for code that keeps them apart; a group and one
+            of its own keywords together is a ``TypeError``.
 
     Example:
         >>> import tempfile, torch
@@ -158,6 +173,7 @@ class LandscapeLogger:
         (['step-000000000', 'step-000000064', 'step-000000128'], 0)
     """
 
+    @accepts_groups
     def __init__(
         self,
         eval_env: str | Callable[[], gym.Env],
@@ -202,6 +218,11 @@ class LandscapeLogger:
         folder_in_use: str = "raise",
         verbose: int = 0,
         owner: str = "LandscapeLogger",
+        slices: SliceSettings | None = None,
+        cadence: Cadence | None = None,
+        analytics: Analytics | None = None,
+        storage: Storage | None = None,
+        execution: Execution | None = None,
     ) -> None:
         from landscape_gym.objectives.torch_policy import OUTPUTS
 
@@ -211,14 +232,7 @@ class LandscapeLogger:
                             ("path", path)):
             check_bool(value, name)
         self.owner = check_text(owner, "owner")
-        self.log_dir = check_folder(log_dir, "log_dir")
-        self.save_dir = check_folder(save_dir, "save_dir")
-        if writer is not None and log_dir is not None:
-            raise ValueError("give `log_dir` or `writer`, not both (the writer's run folder is the landscapes' folder)")
-        if writer is not None and not callable(getattr(writer, "get_logdir", None)):
-            raise ValueError(f"`writer` should be None or a torch.utils.tensorboard.SummaryWriter. Received "
-                             f"{type(writer).__name__}")
-        self.summary_writer = writer
+        self.log_dir, self.save_dir, self.summary_writer = _check_destinations(log_dir, save_dir, writer)
         self.total_timesteps = check_int(total_timesteps, "total_timesteps", low=1, optional=True)
         self.output = check_choice(output, "output", OUTPUTS)
         self.params = params
