@@ -107,13 +107,20 @@ class FolderOwner:
     def held(self) -> bool:
         return self._lock is not None and self._lock.is_locked
 
-    def holder(self) -> str:
-        """The holder as written by it (``"pid 123 on host h (since 2026-...)"``), or ``"unknown"``."""
-        try:
-            doc = json.loads((self.folder / OWNER_NAME).read_text())
-            return f"pid {int(doc['pid'])} on host {doc['host']} ({doc['who']}, since {doc['since']})"
-        except (OSError, ValueError, KeyError, TypeError):
-            return "another process (its name was not written yet)"
+    def holder(self, wait: float = 1.0) -> str:
+        """The holder as written by it (``"pid 123 on host h (since 2026-...)"``).
+
+        A holder writes its name just after it takes the lock, so a run that lost the race by a moment waits up to
+        ``wait`` seconds for the name; "another process" when none is written by then."""
+        deadline = time.monotonic() + wait
+        while True:
+            try:
+                doc = json.loads((self.folder / OWNER_NAME).read_text())
+                return f"pid {int(doc['pid'])} on host {doc['host']} ({doc['who']}, since {doc['since']})"
+            except (OSError, ValueError, KeyError, TypeError):
+                if time.monotonic() >= deadline:
+                    return "another process (its name was not written yet)"
+                time.sleep(0.01)
 
     def acquire(self) -> FolderOwner:
         """Take the folder (at once, or :class:`FolderInUseError`); returns ``self``."""

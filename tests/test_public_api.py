@@ -68,3 +68,23 @@ def test_the_face_takes_a_slice_end_to_end():
     point = plane.center + ls.alpha[i] * plane.u + ls.beta[j] * plane.v
     np.testing.assert_allclose(ls.values[i, j], f(point[None])[0], rtol=1e-12)
     assert lg.condition_number(lg.hessian(f)) >= lg.kappa_2d(lg.hessian(f), plane) - 1e-9
+
+
+def test_subpackages_state_their_surface():
+    """Each subpackage's names are its modules' own objects (the objectives' load on first use)."""
+    import importlib
+
+    import landscape_gym.analysis as analysis
+    import landscape_gym.grid as grid
+    import landscape_gym.objectives as objectives
+    import landscape_gym.runs as runs
+
+    for package in (objectives, grid, analysis, runs):
+        assert package.__all__ and package.__doc__
+        for name in package.__all__:
+            obj = getattr(package, name)
+            home = importlib.import_module(obj.__module__)
+            assert getattr(home, name) is obj, f"{package.__name__}.{name}"
+    assert objectives.TrajectoryObjective.__module__ == "landscape_gym.objectives.trajectory"
+    with pytest.raises(AttributeError, match="has no attribute 'Trajectory'"):
+        objectives.Trajectory  # noqa: B018
