@@ -75,12 +75,13 @@ __all__ = ["LandscapeLogger"]
 
 def _check_destinations(log_dir: Any, save_dir: Any, writer: Any) -> tuple[Path | None, Path | None, Any]:
     """``log_dir`` and ``save_dir`` as folders, and ``writer`` (a SummaryWriter) only without ``log_dir``."""
+    log_folder, save_folder = check_folder(log_dir, "log_dir"), check_folder(save_dir, "save_dir")
     if writer is not None and log_dir is not None:
         raise ValueError("give `log_dir` or `writer`, not both (the writer's run folder is the landscapes' folder)")
     if writer is not None and not callable(getattr(writer, "get_logdir", None)):
         raise ValueError(f"`writer` should be None or a torch.utils.tensorboard.SummaryWriter. Received "
                          f"{type(writer).__name__}")
-    return check_folder(log_dir, "log_dir"), check_folder(save_dir, "save_dir"), writer
+    return log_folder, save_folder, writer
 
 
 class LandscapeLogger:

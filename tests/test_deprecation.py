@@ -148,3 +148,12 @@ def test_the_01_log_keyword_of_the_contour_figures_is_scale_log(fresh_warnings):
     new = lg.landscape_figure(ls, scale="log")
     assert [ax.get_label() for ax in old.axes] == [ax.get_label() for ax in new.axes]
     assert old.axes[0].collections[0].norm.__class__.__name__ == "LogNorm"
+
+
+def test_python_dash_m_runs_an_old_command_path():
+    """`python -m landscape_gym.lines_cli --help` (what the 0.1 docs showed) runs the command, with the warning."""
+    out = subprocess.run([sys.executable, "-W", "default::DeprecationWarning", "-m", "landscape_gym.lines_cli",
+                          "--help"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "landscape-gym-lines" in out.stdout
+    assert "landscape_gym.lines_cli is deprecated" in out.stderr and "landscape_gym.cli.lines" in out.stderr

@@ -298,3 +298,20 @@ def test_saved_figures_are_200_dpi(tmp_path):
         assert im.size == (2000, 880)  # 10 x 4.4 in at 200 dpi
     with pytest.raises(ValueError, match="`dpi`"):
         save_figure(landscape_figure(quadratic()), tmp_path / "x.png", dpi=0)
+
+
+def test_grid_figure_mappings_are_read_for_drawn_panels_only():
+    """`mappings` may leave out the cells of empty panels (None), as before the figure was split into helpers."""
+    import numpy as np
+
+    from landscape_gym.grid.landscape import evaluate
+    from landscape_gym.grid.planes import random_plane
+    from landscape_gym.objectives.synthetic import IllConditionedQuadratic
+    from landscape_gym.plotting import landscape_grid_figure
+    from landscape_gym.plotting.scales import ColorMapping
+
+    f = IllConditionedQuadratic(dim=3, k=1, eps=0.1)
+    ls = evaluate(f, random_plane(f.center, seed=0), extent=1.0, resolution=5)
+    mapping = ColorMapping.over([ls], "linear")
+    fig = landscape_grid_figure([[ls, None]], mappings=[[mapping]], marks=[[iter([(0.1, 0.2)]), ()]])
+    assert len(fig.axes) >= 2 and np.isfinite(mapping.levels).all()

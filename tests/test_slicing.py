@@ -252,3 +252,14 @@ def test_take_slice_checks_every_argument_before_evaluating(tmp_path, monkeypatc
         take_slice(f, random_plane(f.center, seed=0), **args)
     assert f.simulated_steps == 7 and f.most_steps == 7  # not one point evaluated
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_bad_extent_is_named_before_a_plane_of_another_dimension():
+    """take_slice checks its own arguments first; the plane's dimension is evaluate's check, after them."""
+    from landscape_gym.objectives.synthetic import IllConditionedQuadratic
+
+    f = IllConditionedQuadratic(dim=4, k=1, eps=0.1)
+    with pytest.raises(ValueError, match="`extent`"):
+        take_slice(f, random_plane(np.zeros(3), seed=0), extent=-1.0, resolution=5)
+    with pytest.raises(ValueError, match="`plane` has dimension 3 but the objective takes 4"):
+        take_slice(f, random_plane(np.zeros(3), seed=0), extent=1.0, resolution=5)

@@ -62,17 +62,19 @@ def make_plane(kind: str, center: Any, *, objective: Any = None, seed: int = 0, 
         [1.0, 0.0, 0.0]
     """
     kind = check_choice(kind, "kind", PLANE_KINDS)
+    if kind == "hessian":  # hessian_plane checks the objective and the point itself
+        from landscape_gym.analysis.curvature import hessian_plane
+
+        return hessian_plane(_needs(objective, "objective", kind), center, **dict(hessian_options or {}))
     c = check_array(center, "center", ndim=1)
     if kind == "random":
         if shapes is None:
             shapes = normalization_shapes(objective, normalization)
         return random_plane(c, seed=seed, normalization=normalization, shapes=shapes, bias=bias)
-    if kind == "hessian":
-        from landscape_gym.analysis.curvature import hessian_plane
-
-        return hessian_plane(_needs(objective, "objective", kind), c, **dict(hessian_options or {}))
     if kind == "covariance":
-        a = check_array(_needs(axes, "axes", kind), "axes", ndim=2)
+        a = np.asarray(_needs(axes, "axes", kind), dtype=np.float64)
+        if a.ndim != 2:
+            raise ValueError(f"`axes` should have shape ({c.size}, 2). Received {a.shape}")
         if a.shape != (c.size, 2):
             raise ValueError(f"`axes` should have shape ({c.size}, 2). Received {a.shape}")
         u = a[:, 0] / np.linalg.norm(a[:, 0])

@@ -134,6 +134,8 @@ def _hessian_plane(objective: Any, point: Any, options: dict[str, Any]) -> tuple
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CurvatureWarning)
+        if "pair" in options:
+            raise TypeError("`hessian` may not set 'pair': a slice's Hessian plane is the extremes of the spectrum")
         plane = make_plane("hessian", point, objective=objective, hessian_options={"pair": "extremes", **options})
     notes = []
     for w in caught:

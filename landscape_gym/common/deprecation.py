@@ -17,6 +17,7 @@ import functools
 import importlib
 import importlib.abc
 import importlib.machinery
+import importlib.util
 import os
 import sys
 import warnings
@@ -117,6 +118,15 @@ class _AliasLoader(importlib.abc.Loader):
 
     def exec_module(self, module: ModuleType) -> None:
         module.__spec__ = self._spec  # the import system set the alias's spec on the shared module: undo it
+
+    # What runpy asks a loader for: `python -m landscape_gym.lines_cli` runs the new module's code as __main__.
+    def get_code(self, fullname: str) -> Any:
+        spec = importlib.util.find_spec(self.new)
+        return None if spec is None or spec.loader is None else spec.loader.get_code(self.new)  # type: ignore[attr-defined]
+
+    def is_package(self, fullname: str) -> bool:
+        spec = importlib.util.find_spec(self.new)
+        return spec is not None and spec.submodule_search_locations is not None
 
 
 class MovedModuleFinder(importlib.abc.MetaPathFinder):

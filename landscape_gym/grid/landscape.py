@@ -242,14 +242,14 @@ def _grid_fingerprint(plane: Plane, alpha: np.ndarray, beta: np.ndarray, obj_met
         raise TypeError(f"`objective.metadata()` should be plain JSON (it is fingerprinted): {err}") from err
 
 
-def check_objective_and_plane(objective: Any, plane: Any) -> None:
-    """An :class:`~landscape_gym.objectives.base.Objective` and a :class:`Plane` of its dimension, else an error
-    naming the argument."""
+def check_objective_and_plane(objective: Any, plane: Any, *, same_dim: bool = True) -> None:
+    """An :class:`~landscape_gym.objectives.base.Objective` and a :class:`Plane` (of its dimension, with
+    ``same_dim``), else an error naming the argument."""
     if not isinstance(objective, Objective):
         raise TypeError(f"`objective` should be a landscape_gym Objective. Received {type(objective).__name__}")
     if not isinstance(plane, Plane):
         raise TypeError(f"`plane` should be a landscape_gym Plane. Received {type(plane).__name__}")
-    if plane.dim != objective.dim:
+    if same_dim and plane.dim != objective.dim:
         raise ValueError(f"`plane` has dimension {plane.dim} but the objective takes {objective.dim}")
 
 
@@ -467,8 +467,8 @@ def evaluate(
     alpha, beta = grid_coordinates(extent, resolution)
     _check_grid_fits(plane, alpha, beta, batch_size)
     grid = _GridRun(objective, plane, alpha, beta, batch_size, backend, workers)
-    t0 = time.perf_counter()
     bar = _progress_bar(len(grid.starts), f"landscape {objective.name}") if progress else None
+    t0 = time.perf_counter()
     try:
         grid.fill(store_dir, bar)
     finally:

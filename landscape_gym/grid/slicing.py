@@ -219,7 +219,7 @@ def take_slice(
     slice. Every argument is checked before any evaluation (``metadata`` must be plain JSON when it is saved:
     ``TypeError`` otherwise, as :meth:`Landscape.save <landscape_gym.grid.landscape.Landscape.save>` gives).
     """
-    check_objective_and_plane(objective, plane)
+    check_objective_and_plane(objective, plane, same_dim=False)  # the dimensions: evaluate, after the rest
     grid_coordinates(extent, resolution)  # `extent` and `resolution`, before _row_length reads them
     metadata = check_mapping(metadata, "metadata")
     if center_name is not None:

@@ -57,7 +57,7 @@ BETA_LABEL = r"$\beta$ (along $\mathbf{v}$)"
 def _scale_of(scale: str, log: bool | None) -> str:
     if log is not None:  # the 0.1 spelling, deprecated: log=True is scale="log"
         warn_deprecated("`log=` of the contour figures", '`scale="log"` (or "linear", "symlog", "auto")')
-        return "log" if check_bool(log, "log") else scale
+        return "log" if log else scale
     return check_choice(scale, "scale", SCALES)
 
 
@@ -231,7 +231,7 @@ def _panel_mappings(landscapes: Sequence[Sequence[Landscape | None]], share_colo
     shared = {k: ColorMapping.over(v, k[1], levels=levels) for k, v in groups.items()}
     out: dict[tuple[int, int], ColorMapping | None] = {}
     for (i, j), key in keys.items():
-        given = mappings[i][j] if mappings is not None else None
+        given = mappings[i][j] if mappings is not None and landscapes[i][j] is not None else None
         out[i, j] = given if given is not None or key is None else shared.get((key, scales[i]))
     return out
 
@@ -296,7 +296,7 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
             head += [panel_title] if panel_title else []
             draw_contour(ax, ls, levels=levels, scale=scales[i], center=center, mapping=panel_mappings[i, j],
                          title="\n".join(head) or None)
-            points = marks[i][j] if marks is not None else ()
+            points = list(marks[i][j]) if marks is not None else []
             for point in points:
                 mark_other(ax, float(point[0]), float(point[1]))
             other = other or len(points) > 0

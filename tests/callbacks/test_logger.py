@@ -340,3 +340,16 @@ def test_settings_set_on_the_callback_reach_its_logger():
     assert "anything_else" not in cb.landscape.__dict__ and cb.anything_else == 1
     with pytest.raises(AttributeError, match="'LandscapeCallback' object has no attribute 'model'"):
         cb.model  # noqa: B018  (SB3's, set at learn())
+
+
+def test_a_bad_log_dir_is_named_before_log_dir_and_writer_together(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    writer = SummaryWriter(str(tmp_path / "tb"))
+    try:
+        with pytest.raises(ValueError, match="`log_dir` should be"):
+            LandscapeLogger("Pendulum-v1", log_dir="", writer=writer)
+        with pytest.raises(ValueError, match="give `log_dir` or `writer`, not both"):
+            LandscapeLogger("Pendulum-v1", log_dir=tmp_path / "a", writer=writer)
+    finally:
+        writer.close()
