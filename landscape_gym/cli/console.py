@@ -161,3 +161,18 @@ def one_line_compose_errors(command: str) -> Iterator[None]:
         raise
     finally:
         composed()
+
+
+@contextlib.contextmanager
+def one_line_errors(command: str, out: str | os.PathLike | None) -> Iterator[None]:
+    """The offline commands' errors as one line and exit code 1 (:func:`fail`): a bad argument or a missing file,
+    and a write the file system refuses (named by its path under ``out``); any other ``OSError`` is a bug and keeps
+    its traceback."""
+    try:
+        yield
+    except (ValueError, TypeError, FileNotFoundError) as e:
+        fail(command, e)
+    except OSError as e:
+        if not refused_by_file_system(e):
+            raise
+        fail(command, e, message=file_system_message(e, out))

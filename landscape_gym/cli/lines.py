@@ -222,7 +222,7 @@ def _top_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> None:
     """``landscape-gym-lines interpolate A B [k=v ...] [--n N] [--extend E]`` or
     ``landscape-gym-lines gradient CKPT [k=v ...] [--n N] [--extent E] [--drop-fraction F]``."""
-    from landscape_gym.cli.console import fail, file_system_message, quiet_third_party_noise, refused_by_file_system
+    from landscape_gym.cli.console import one_line_errors, quiet_third_party_noise
     from landscape_gym.cli.train_common import interactive
 
     quiet_third_party_noise()
@@ -234,17 +234,11 @@ def main(argv: list[str] | None = None) -> None:
     common = {"out": args.out, "overrides": args.overrides, "episodes": args.episodes, "seed": args.seed, "n": args.n,
               "drop_fraction": args.drop_fraction, "range_fraction": args.range_fraction, "baseline": args.baseline,
               "progress": not args.no_progress and interactive()}
-    try:
+    with one_line_errors(COMMAND, args.out):  # a full disk, a read-only --out, no permission: named by its path
         if argv[0] == "interpolate":
             result = interpolate(args.a, args.b, extend=args.extend, **common)
         else:
             result = gradient(args.checkpoint, extent=args.extent, **common)
-    except (ValueError, TypeError, FileNotFoundError) as e:
-        fail(COMMAND, e)
-    except OSError as e:  # a full disk, a read-only --out, no permission: named by its path; another OSError is a bug
-        if not refused_by_file_system(e):
-            raise
-        fail(COMMAND, e, message=file_system_message(e, args.out))
     print("\n".join(result.describe()))
 
 

@@ -645,25 +645,19 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> None:
     """``landscape-gym-slice PATH [--resolution N] [--extent E] [--plane P] [--blur S] [--out DIR] [k=v ...]``."""
-    from landscape_gym.cli.console import fail, file_system_message, quiet_third_party_noise, refused_by_file_system
+    from landscape_gym.cli.console import one_line_errors, quiet_third_party_noise
     from landscape_gym.cli.train_common import hessian_text, interactive
 
     quiet_third_party_noise()
     args = _parser().parse_intermixed_args(argv)  # `--resolution 3 key=value` and `key=value --resolution 3`
     hessian = {k: v for k, v in (("maxiter", args.hessian_maxiter), ("tol", args.hessian_tol)) if v is not None}
-    try:
+    with one_line_errors(COMMAND, args.out):  # a full disk, a read-only --out, no permission: named by its path
         npz = slice_checkpoint(args.checkpoint, out=args.out, resolution=args.resolution, extent=args.extent,
                                episodes=args.episodes, seed=args.seed, normalization=args.normalization,
                                blur=args.blur, progress=not args.no_progress and interactive(),
                                overrides=args.overrides, plane=args.plane, hessian=hessian,
                                diagnostics=args.diagnostics, new_plane=args.new_plane,
                                warn=lambda text: print(f"{COMMAND}: warning: {text}", file=sys.stderr))
-    except (ValueError, TypeError, FileNotFoundError) as e:
-        fail(COMMAND, e)
-    except OSError as e:  # a full disk, a read-only --out, no permission: named by its path; another OSError is a bug
-        if not refused_by_file_system(e):
-            raise
-        fail(COMMAND, e, message=file_system_message(e, args.out))
     summary = json.loads(npz.with_suffix(".json").read_text())["metadata"].get("hessian")
     if summary:
         print(hessian_text(summary))
