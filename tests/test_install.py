@@ -57,8 +57,12 @@ def test_one_version_source():
     assert landscape_gym.__version__ == version  # read from the installed metadata, never written twice in code
     cff = re.search(r"^version:\s*(\S+)", (REPO / "CITATION.cff").read_text(), flags=re.M)
     assert cff and cff.group(1) == version, "CITATION.cff's version differs from pyproject.toml's"
-    assert re.search(rf"^## \[{re.escape(version)}\]", (REPO / "CHANGELOG.md").read_text(), flags=re.M), (
+    # A development version (0.3.0.dev0) is what [Unreleased] describes; a release has a section of its own.
+    section = "Unreleased" if ".dev" in version else re.escape(version)
+    assert re.search(rf"^## \[{section}\]", (REPO / "CHANGELOG.md").read_text(), flags=re.M), (
         f"CHANGELOG.md has no section for {version}")
+    if ".dev" in version:
+        assert f"The version is {version}." in (REPO / "CHANGELOG.md").read_text()
 
 
 @pytest.mark.slow

@@ -5,10 +5,13 @@
   import the new module itself, so ``from landscape_gym.landscape import evaluate``, pickles and Hydra
   ``_target_`` strings that name an old path keep working, with one ``DeprecationWarning`` per path naming the new
   one.
-- :func:`renamed_keywords`: a decorator that accepts a function's 0.1 keyword names, warning once per name.
+- :func:`renamed_keywords`: a decorator that accepts a function's 0.1 keyword names, warning once per name;
+  :func:`renamed_attributes`: a module ``__getattr__`` that keeps a renamed class or function's old name.
 
-Both go in 0.3 (CHANGELOG.md lists every move and rename). The warning points at the caller's line, so Python's
-default filters show it in scripts and pytest shows it in tests.
+Both go in 0.3 (CHANGELOG.md lists every move and rename). :func:`warn_deprecated` is the one warning of every
+deprecated name of the package, each kept for one minor version after the one that deprecated it (:func:`removed_in`:
+the 0.1 names go in 0.3, those of 0.3 in 0.4). The warning points
+at the caller's line, so Python's default filters show it in scripts and pytest shows it in tests.
 """
 
 from __future__ import annotations
@@ -25,9 +28,9 @@ from collections.abc import Callable, Sequence
 from types import FrameType, ModuleType
 from typing import Any, TypeVar
 
-__all__ = ["MOVED_MODULES", "MovedModuleFinder", "install", "renamed_keywords", "warn_deprecated"]
+__all__ = ["MOVED_MODULES", "MovedModuleFinder", "install", "removed_in", "renamed_attributes", "renamed_keywords",
+           "warn_deprecated"]
 
-REMOVED_IN = "0.3"
 
 _MOVES: dict[str, str] = {
     "validation": "common.validation",
@@ -81,11 +84,11 @@ def _import_system(filename: str) -> bool:
     return "importlib" in filename and "_bootstrap" in filename
 
 
-def _caller_stacklevel() -> int:
+def _caller_stacklevel(skip_files: Sequence[str] = ()) -> int:
     """The ``stacklevel`` of the user's line: the first frame outside this module, the import system, the package's
-    ``__getattr__`` (``landscape_gym.directions``) and ``importlib.import_module``."""
+    ``__getattr__`` (``landscape_gym.directions``), ``importlib.import_module`` and the files of ``skip_files``."""
     package_init = os.path.join(os.path.dirname(os.path.dirname(__file__)), "__init__.py")
-    passed = {__file__, package_init, importlib.__file__}
+    passed = {__file__, package_init, importlib.__file__, *skip_files}
     frame: FrameType | None = sys._getframe(1)
     level = 1
     while frame is not None and (frame.f_code.co_filename in passed or _import_system(frame.f_code.co_filename)):
@@ -95,13 +98,47 @@ def _caller_stacklevel() -> int:
     return level
 
 
-def warn_deprecated(old: str, new: str) -> None:
-    """One ``DeprecationWarning`` per ``old`` per process: ``old`` is deprecated, use ``new``."""
+def removed_in(since: str) -> str:
+    """The version a name deprecated in ``since`` goes in: the next minor version (one minor version of grace).
+
+    >>> removed_in("0.2"), removed_in("0.3"), removed_in("1.4")
+    ('0.3', '0.4', '1.5')
+    """
+    major, minor = (int(part) for part in since.split(".")[:2])
+    return f"{major}.{minor + 1}"
+
+
+def warn_deprecated(old: str, new: str, *, since: str = "0.2", skip_files: Sequence[str] = ()) -> None:
+    """One ``DeprecationWarning`` per ``old`` per process: ``old`` is deprecated since ``since``, goes in the next
+    minor version (:func:`removed_in`), use ``new``.
+
+    ``skip_files``: the source files of the deprecated name itself (a deprecated function's module, a module's
+    ``__getattr__``), whose frames the warning passes over so that it points at the user's line.
+    """
     if old in _WARNED:
         return
     _WARNED.add(old)
-    warnings.warn(f"{old} is deprecated since landscape-gym 0.2 and goes in {REMOVED_IN}: use {new}",
-                  DeprecationWarning, stacklevel=_caller_stacklevel())
+    warnings.warn(f"{old} is deprecated since landscape-gym {since} and goes in {removed_in(since)}: use {new}",
+                  DeprecationWarning, stacklevel=_caller_stacklevel(skip_files))
+
+
+def renamed_attributes(module: str, renames: dict[str, tuple[Any, str]], *, since: str) -> Callable[[str], Any]:
+    """A module's ``__getattr__`` that keeps the names of ``renames`` (old name -> (the object, its new spelling))
+    working, warning once per old name (:func:`warn_deprecated`) with ``module`` and the new spelling.
+
+    Example (``landscape_gym.grid``)::
+
+        __getattr__ = renamed_attributes("landscape_gym.grid", {"SliceResult": (Slice, "landscape_gym.grid.Slice")},
+                                         since="0.3")
+    """
+    def __getattr__(name: str) -> Any:
+        if name not in renames:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        value, new = renames[name]
+        warn_deprecated(f"{module}.{name}", new, since=since)
+        return value
+
+    return __getattr__
 
 
 class _AliasLoader(importlib.abc.Loader):
