@@ -33,7 +33,7 @@ from landscape_gym.common.atomic_files import atomic_write_files, npz_bytes
 from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.grid.landscape import grid_coordinates
 from landscape_gym.grid.planes import Plane
-from landscape_gym.grid.slicing import LandscapeSink, SliceResult, take_slice, uncounted
+from landscape_gym.grid.slicing import LandscapeSink, Slice, take_slice, uncounted
 
 __all__ = ["DIRECTIONS", "PLANE_FORMAT", "PlaneRecord", "SliceJob", "SliceSpec", "check_hessian_options",
            "load_plane_record", "save_plane_record", "slice_analytics"]
@@ -142,8 +142,10 @@ class SliceSpec:
         return slice_analytics(objective, center, hessian=self.directions == "hessian", plane_at=self.plane_at,
                                hessian_options=self.hessian_options, health=self.health)
 
-    def take(self, objective: Any, job: SliceJob, sink: LandscapeSink | None) -> SliceResult:
-        """The slice of ``job`` (the objective already evaluates around it), saved and handed to ``sink``."""
+    def take(self, objective: Any, job: SliceJob, sink: LandscapeSink | None) -> Slice:
+        """A slice by :func:`~landscape_gym.grid.slicing.take_slice` of ``objective`` at ``job``'s snapshot on this
+        run's plane there (:meth:`SliceSpec.analytics`: the random plane moved there, or the Hessian's); the
+        objective already evaluates around the snapshot. Saved with its plane record and handed to ``sink``."""
         plane, scalars = self.analytics(objective, np.asarray(job.state["center"], dtype=np.float64))
         save_plane_record(job.folder, plane, extent=self.extent, resolution=self.resolution, step=job.step,
                           run=str(job.metadata.get("run", "")), extra={"directions": self.directions,

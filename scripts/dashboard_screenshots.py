@@ -55,9 +55,10 @@ def tiny_run(root: Path) -> Path:
     """A PPO run with the callback; returns its TensorBoard run folder (with ``landscapes/`` and the report)."""
     from stable_baselines3 import PPO
 
+    from landscape_gym.analysis.plane_kinds import make_plane
     from landscape_gym.callbacks import LandscapeCallback, LandscapeTensorBoardWriter
-    from landscape_gym.cli.train_common import save_landscape
-    from landscape_gym.grid.slicing import policy_landscape
+    from landscape_gym.cli.train_common import policy_objective, save_landscape
+    from landscape_gym.grid.slicing import take_slice
     from landscape_gym.runs.animation import animate_run
     from landscape_gym.runs.report import write_report
 
@@ -69,7 +70,13 @@ def tiny_run(root: Path) -> Path:
                                  path=True, path_every=512)
     model.learn(6144, callback=callback, tb_log_name="PPO_Pendulum")
     (tb_run,) = (root / "tb").iterdir()
-    final = policy_landscape(model, "Pendulum-v1", resolution=15, max_steps=100, center_name="trained policy")
+    f = policy_objective(model, "Pendulum-v1", n_episodes=1, max_steps=100, deterministic=True, seed=0)
+    try:
+        plane = make_plane("random", f.center, objective=f, seed=0, normalization="filter")
+        final = take_slice(f, plane, extent=1.0, resolution=15, batch_size=15, center_name="trained policy",
+                           metadata={"kind": "policy", "algorithm": type(model).__name__}).landscape
+    finally:
+        f.close()
     writer = LandscapeTensorBoardWriter(tb_run, layout=False, color_limits=callback.color_scale)
     title = "PPO Pendulum-v1, final slice"
     writer.log_final(final, int(model.num_timesteps), title=title)

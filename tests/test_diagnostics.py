@@ -222,7 +222,7 @@ def trap_expected(alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.n
     return length, (length < H).astype(float)
 
 
-def test_trajectory_landscape_records_closed_form_lengths(trap, trap_plane):
+def test_the_landscape_of_a_trajectory_records_closed_form_lengths(trap, trap_plane):
     ls = evaluate(trap, trap_plane, 1.0, 9, batch_size=7)
     length, terminated = trap_expected(ls.alpha, ls.beta)
     assert 0 < terminated.mean() < 1  # both endings occur
@@ -255,7 +255,7 @@ def walk_expected(f, points: np.ndarray) -> dict[str, np.ndarray]:
             "returns": WALK_REWARD * np.minimum(full, WALK_STEPS)}
 
 
-def test_policy_landscape_statistics_against_closed_form_and_numpy(walk):
+def test_the_landscape_of_a_policy_has_statistics_of_closed_form_and_numpy(walk):
     plane = random_plane(walk.center, seed=1)
     ls = evaluate(walk, plane, 2.0, 5, batch_size=6)
     exp = walk_expected(walk, plane.points(ls.alpha, ls.beta))

@@ -129,12 +129,13 @@ def test_the_gradient_line_of_a_snapshot_starts_at_the_checkpoints_value(snapsho
 
 
 def test_the_gradient_line_reaches_as_far_as_the_runs_slices_by_default(snapshot, tmp_path, capsys):
-    from landscape_gym.cli.train_common import random_directions
+    from landscape_gym.analysis.plane_kinds import make_plane
 
     code, _, err = run_main(["gradient", str(snapshot / "model.zip"), "--n", "3", "--out", str(tmp_path)], capsys)
     assert code == 0, err
     with open_checkpoint(snapshot) as ck:
-        reach = np.linalg.norm(random_directions(ck.objective, seed=0, normalization="filter").u)
+        plane = make_plane("random", ck.objective.center, objective=ck.objective, seed=0, normalization="filter")
+        reach = np.linalg.norm(plane.u)
     assert np.isclose(saved_line(tmp_path).t[-1], 1.0 * reach)  # the snapshot's extent 1.0
 
 

@@ -72,12 +72,13 @@ def test_a_cmaes_runs_slices_name_the_mean_the_optimum_and_its_checkpoint(tmp_pa
 
 
 def test_save_landscape_writes_the_figure_at_200_dpi_with_the_center_named(tmp_path):
+    from landscape_gym.analysis.plane_kinds import make_plane
     from landscape_gym.cli.train_common import save_landscape
-    from landscape_gym.grid.slicing import trajectory_landscape
+    from landscape_gym.grid.slicing import take_slice
     from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 
     f = IllConditionedQuadratic(dim=4, k=2, eps=0.0)
-    ls = trajectory_landscape(f, f.center, resolution=5, center_name="optimum")
+    ls = take_slice(f, make_plane("random", f.center), extent=1.0, resolution=5, center_name="optimum").landscape
     npz = save_landscape(ls, tmp_path / "final_landscape", None, "a final slice")
     assert npz == tmp_path / "final_landscape.npz" and _center(tmp_path / "final_landscape") == "optimum"
     png = tmp_path / "final_landscape.png"

@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 
 from landscape_gym.analysis.curvature import CurvatureWarning
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.cli.slice import main
-from landscape_gym.cli.train_common import hessian_text, plane_slice, random_directions
+from landscape_gym.cli.train_common import hessian_text, slice_plane
 from landscape_gym.grid.landscape import load_landscape
+from landscape_gym.grid.slicing import take_slice
 from landscape_gym.objectives.base import Objective
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 from tests.conftest import run_command
@@ -28,21 +30,23 @@ def slice_main(argv: list[str], capsys) -> tuple[int, str, str]:
     return run_command(main, argv, capsys)
 
 
-def test_plane_slice_on_the_hessian_plane_of_a_quadratic_shows_its_kappa():
+def test_a_slice_on_the_hessian_plane_of_a_quadratic_shows_its_kappa():
     f = IllConditionedQuadratic(dim=6, k=1, eps=0.01)  # λ = 2 along x0, 0.02 across
-    ls = plane_slice(f, "hessian", extent=1.0, resolution=5, seed=0, normalization="unit", center_name="optimum")
+    plane, meta = slice_plane(f, "hessian", seed=0, normalization="unit")
+    ls = take_slice(f, plane, extent=1.0, resolution=5, center_name="optimum", metadata=meta).landscape
     h = ls.metadata["hessian"]
+    assert meta == {"hessian": h}
     assert ls.plane.kind == "eigenvector" and abs(ls.plane.u[0]) == pytest.approx(1.0)
     assert h["eigenvalue_u"] == pytest.approx(2.0) and h["eigenvalue_v"] == pytest.approx(0.02)
     assert h["kappa"] == pytest.approx(100.0) and h["kappa_kind"] == "condition_number" and h["resolvable"]
     assert h["warnings"] == [] and ls.alpha[-1] == 1.0
     assert hessian_text(h).startswith("Hessian plane: λ_u = 2, λ_v = 0.02, κ ≈ 100 (condition number), resolved")
-    random = plane_slice(f, "random", extent=1.0, resolution=5, seed=0, normalization="unit", center_name="optimum")
-    assert random.plane.kind == "random" and "hessian" not in random.metadata
-    np.testing.assert_array_equal(random.plane.u, random_directions(f, seed=0, normalization="unit").u)
+    random, meta = slice_plane(f, "random", seed=0, normalization="unit")
+    assert random.kind == "random" and meta == {}
+    np.testing.assert_array_equal(random.u, make_plane("random", f.center, objective=f, seed=0).u)
 
 
-def test_plane_slice_around_a_given_center():
+def test_slice_plane_around_a_given_center():
     # a cost whose Hessian depends on where it is taken: f = sum(x^4) has H = diag(12 x^2)
     class Quartic(Objective):
         def __init__(self) -> None:
@@ -52,20 +56,19 @@ def test_plane_slice_around_a_given_center():
             return (X**4).sum(axis=1)
 
     point = np.array([1.0, 0.5, 0.25])  # H = diag(12, 3, 0.75): κ = 16 at the point, 0/0 at the origin
-    ls = plane_slice(Quartic(), "hessian", center=point, extent=0.1, resolution=3, seed=0, normalization="unit",
-                     center_name="optimum")
-    np.testing.assert_array_equal(ls.plane.center, point)
-    assert ls.metadata["hessian"]["kappa"] == pytest.approx(16.0, rel=1e-4)
+    plane, meta = slice_plane(Quartic(), "hessian", center=point, seed=0, normalization="unit")
+    np.testing.assert_array_equal(plane.center, point)
+    assert meta["hessian"]["kappa"] == pytest.approx(16.0, rel=1e-4)
+    ls = take_slice(Quartic(), plane, extent=0.1, resolution=3, center_name="optimum", metadata=meta).landscape
     assert ls.center_value == pytest.approx(float((point**4).sum()))
-    random = plane_slice(Quartic(), "random", center=point, extent=0.1, resolution=3, seed=0, normalization="unit",
-                         center_name="optimum")
-    np.testing.assert_array_equal(random.plane.center, point)
+    random, _ = slice_plane(Quartic(), "random", center=point, seed=0, normalization="unit")
+    np.testing.assert_array_equal(random.center, point)
 
 
 def test_the_extent_of_a_hessian_slice_is_a_distance_along_unit_eigenvectors():
     f = IllConditionedQuadratic(dim=6, k=1, eps=0.01)
-    ls = plane_slice(f, "hessian", extent=0.5, resolution=3, seed=0, normalization="mean_length",
-                     center_name="optimum")
+    plane, meta = slice_plane(f, "hessian", seed=0, normalization="mean_length")
+    ls = take_slice(f, plane, extent=0.5, resolution=3, center_name="optimum", metadata=meta).landscape
     assert ls.alpha[-1] == 0.5 and np.linalg.norm(ls.plane.u) == pytest.approx(1.0)
     assert np.linalg.norm(ls.plane.v) == pytest.approx(1.0)
 
@@ -82,20 +85,18 @@ class Noisy(Objective):
 
 def test_a_curvature_warning_goes_to_warn_and_into_the_metadata():
     seen: list[str] = []
-    ls = plane_slice(Noisy(), "hessian", extent=1.0, resolution=3, seed=0, normalization="unit",
-                     center_name="center", warn=seen.append)
-    assert seen and seen == ls.metadata["hessian"]["warnings"] and "not repeatable" in " ".join(seen)
+    _, meta = slice_plane(Noisy(), "hessian", seed=0, normalization="unit", warn=seen.append)
+    assert seen and seen == meta["hessian"]["warnings"] and "not repeatable" in " ".join(seen)
     with warnings.catch_warnings(record=True) as caught:  # no `warn`: warnings of their own
         warnings.simplefilter("always")
-        plane_slice(Noisy(), "hessian", extent=1.0, resolution=3, seed=0, normalization="unit", center_name="center")
+        slice_plane(Noisy(), "hessian", seed=0, normalization="unit")
     assert caught and all(w.category is CurvatureWarning for w in caught)
     assert any("not repeatable" in str(w.message) for w in caught)
 
 
-def test_plane_slice_refuses_an_unknown_plane():
+def test_slice_plane_refuses_an_unknown_plane():
     with pytest.raises(ValueError, match="`plane` should be one of"):
-        plane_slice(IllConditionedQuadratic(dim=3), "pca", extent=1.0, resolution=3, seed=0, normalization="unit",
-                    center_name="center")
+        slice_plane(IllConditionedQuadratic(dim=3), "pca", seed=0, normalization="unit")
 
 
 def test_slice_of_a_ppo_snapshot_on_its_hessian_plane(snapshot, tmp_path, capsys):  # noqa: F811

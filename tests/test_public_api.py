@@ -86,5 +86,6 @@ def test_subpackages_state_their_surface():
             home = importlib.import_module(obj.__module__)
             assert getattr(home, name) is obj, f"{package.__name__}.{name}"
     assert objectives.TrajectoryObjective.__module__ == "landscape_gym.objectives.trajectory"
+    assert {"Slice", "take_slice"} <= set(grid.__all__) and "SliceResult" not in grid.__all__  # a deprecated alias
     with pytest.raises(AttributeError, match="has no attribute 'Trajectory'"):
         objectives.Trajectory  # noqa: B018

@@ -12,7 +12,7 @@ import pytest
 from landscape_gym.grid import slicing
 from landscape_gym.grid.landscape import Landscape, evaluate, load_landscape
 from landscape_gym.grid.planes import Plane, random_plane
-from landscape_gym.grid.slicing import BudgetedObjective, SliceResult, take_slice, trajectory_landscape
+from landscape_gym.grid.slicing import BudgetedObjective, Slice, take_slice
 from landscape_gym.objectives.base import Objective
 
 
@@ -120,7 +120,7 @@ def test_budgeted_objective_keeps_the_batch_holding_the_centre():
 def test_saved_file_loads_back_equal(tmp_path):
     result = take_slice(NoisySphere(), _plane(), extent=(1.0, 2.0), resolution=(3, 5), save_to=tmp_path / "a" / "ls",
                         metadata={"generation": 4})
-    assert isinstance(result, SliceResult)
+    assert isinstance(result, Slice)
     assert result.path == tmp_path / "a" / "ls.npz"
     back = load_landscape(result.path)
     np.testing.assert_array_equal(back.values, result.landscape.values)
@@ -149,9 +149,12 @@ def test_same_values_as_evaluate():
     np.testing.assert_array_equal(take_slice(f, plane, extent=1.0, resolution=5).landscape.values, expected.values)
 
 
-def test_trajectory_landscape_is_the_random_slice_around_the_centre():
+def test_a_random_slice_around_a_point_of_make_plane():
+    from landscape_gym.analysis.plane_kinds import make_plane
+
     f, x = NoisySphere(), np.array([0.2, -0.1, 0.3])
-    got = trajectory_landscape(f, x, resolution=5, extent=0.5, seed=3)
+    got = take_slice(f, make_plane("random", x, seed=3), extent=0.5, resolution=5, batch_size=25,
+                     metadata={"kind": "trajectory"}).landscape
     assert f.simulated_steps == 7
     expected = evaluate(f, random_plane(x, seed=3, normalization="unit"), 0.5, 5, batch_size=25)
     np.testing.assert_array_equal(got.values, expected.values)

@@ -123,16 +123,17 @@ def gradient_of(ck: Checkpoint, *, out: str | Path, n: int = 51, extent: float |
     walked) in ``[0, extent]``, with its cliffs; written under ``out``.
 
     ``extent`` defaults to how far the run's slices reach: ``ck.extent`` times the length of a slice direction
-    (:func:`~landscape_gym.cli.train_common.random_directions`; 1 for unit directions, about the norm of the parameters
-    for filter-normalized ones).
+    (``make_plane("random", ...)`` at the checkpoint, :func:`~landscape_gym.analysis.plane_kinds.make_plane`; 1 for unit
+    directions, about the norm of the parameters for filter-normalized ones).
     """
-    from landscape_gym.cli.train_common import random_directions
+    from landscape_gym.analysis.plane_kinds import make_plane
 
     n = check_int(n, "--n", low=2)
     extent = check_number(extent, "--extent", low=0, low_open=True, optional=True)
     criteria = _criteria(drop_fraction, range_fraction, baseline)
     if extent is None:
-        plane = random_directions(ck.objective, seed=ck.seed, normalization=ck.normalization)
+        plane = make_plane("random", ck.objective.center, objective=ck.objective, seed=ck.seed,
+                           normalization=ck.normalization)
         extent = ck.extent * float(np.linalg.norm(plane.u))
     line = gradient_line(ck.objective, ck.objective.center, extent=extent, n=n, name=rf"checkpoint: {_name(ck.path)}",
                          batch_size=_batch(n, progress), progress=progress,

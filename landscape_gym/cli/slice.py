@@ -23,8 +23,6 @@ Holds:
   not drawn again) with the evaluation settings of its ``snapshot.json``: at the logged resolution it reproduces
   the logged values, at ``k·(n-1)+1`` points per axis the logged grid is every k-th point. ``new_plane=True``
   (``--new-plane``) draws a fresh plane at the snapshot instead.
-- :func:`policy_landscape`, :func:`trajectory_landscape`: random slices around an SB3 actor or an action sequence
-  (:mod:`landscape_gym.grid.slicing`, re-exported).
 - :func:`main`: the command line. Options and ``key=value`` overrides may come in any order
   (``parse_intermixed_args``). A bad option, a misspelt override, a missing, truncated or foreign file is one line
   on stderr naming the option, key or path (exit code 1); ``HYDRA_FULL_ERROR=1`` shows the traceback.
@@ -48,17 +46,19 @@ from landscape_gym.cli.config import PLANES
 from landscape_gym.cli.console import OneLineParser
 from landscape_gym.cli.run_env import env_factory_from_config, horizon_steps_of
 from landscape_gym.cli.train_common import (
-    plane_slice,
     policy_objective,
     save_landscape,
     slice_normalization,
+    slice_plane,
     slice_seed,
 )
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_seed
-from landscape_gym.grid.slicing import policy_landscape, trajectory_landscape
+from landscape_gym.grid.slicing import policy_landscape as policy_landscape  # deprecated, still importable here
+from landscape_gym.grid.slicing import take_slice
+from landscape_gym.grid.slicing import trajectory_landscape as trajectory_landscape  # deprecated, as above
 
-__all__ = ["Checkpoint", "check_model_algorithm", "find_run_config", "main", "open_checkpoint", "policy_landscape",
-           "slice_checkpoint", "slice_snapshot", "trajectory_landscape"]
+__all__ = ["Checkpoint", "check_model_algorithm", "find_run_config", "main", "open_checkpoint", "slice_checkpoint",
+           "slice_snapshot"]
 
 COMMAND = "landscape-gym-slice"
 CENTER_NAME = "checkpoint"
@@ -531,8 +531,6 @@ def _extent_words(extent: Any) -> str:
 
 def _logged_slice(ck: Checkpoint, resolution: int, extent: float | None, progress: bool) -> Any:
     """The slice of a snapshot on the plane its slice was logged on (``ck.logged``), centred where it was."""
-    from landscape_gym.grid.slicing import take_slice
-
     rec = ck.logged
     center = np.asarray(ck.objective.center, dtype=np.float64)
     gap = float(np.max(np.abs(center - rec.plane.center))) if center.shape == rec.plane.center.shape else np.inf
@@ -553,13 +551,25 @@ def _logged_slice(ck: Checkpoint, resolution: int, extent: float | None, progres
                       metadata=meta).landscape, ext
 
 
+def _slice_on_new_plane(ck: Checkpoint, plane: str, resolution: int, progress: bool,
+                        hessian: dict[str, Any] | None, warn: Callable[[str], None] | None) -> Any:
+    """The landscape of the slice of ``ck`` on a plane drawn at it
+    (:func:`~landscape_gym.cli.train_common.slice_plane`)."""
+    directions, meta = slice_plane(ck.objective, plane, seed=ck.seed, normalization=ck.normalization,
+                                   hessian=hessian, warn=warn)
+    return take_slice(ck.objective, directions, extent=ck.extent, resolution=resolution,
+                      batch_size=ck.batch_size(resolution), progress=progress, center_name=CENTER_NAME,
+                      metadata={**ck.metadata, "plane_source": "new", **meta}).landscape
+
+
 def slice_checkpoint(path: str | Path, *, out: str | Path | None = None, resolution: int = 51,
                      extent: float | None = None, episodes: int | None = None, seed: int | None = None,
                      normalization: str | None = None, blur: float | None = None, progress: bool = True,
                      overrides: list[str] | None = None, plane: str = "random", hessian: dict[str, Any] | None = None,
                      warn: Callable[[str], None] | None = None, snapshot: bool | None = None,
                      diagnostics: bool = False, new_plane: bool = False) -> Path:
-    """Slice the checkpoint at ``path``; returns the ``landscape.npz`` written under ``out``.
+    """A slice by :func:`~landscape_gym.grid.slicing.take_slice` of the checkpoint at ``path`` on its logged plane or
+    a new one, saved with its figure; returns the ``landscape.npz`` written under ``out``.
 
     A snapshot folder (``step-<N>/``, ``generation-<n>/``, or the ``model.zip`` in one) is sliced on the plane its
     slice was logged on (its ``plane.npz``, or the ``landscape.npz`` of a folder written before it), around the
@@ -572,7 +582,7 @@ def slice_checkpoint(path: str | Path, *, out: str | Path | None = None, resolut
     Otherwise ``extent``, ``episodes``, ``seed`` and ``normalization`` default to the run's landscape settings (a
     snapshot folder without a run config above it: its ``snapshot.json``'s). ``plane``
     (:data:`~landscape_gym.cli.config.PLANES`): random directions, or ``"hessian"``: the two extreme Hessian
-    eigenvectors at the checkpoint (:func:`~landscape_gym.cli.train_common.plane_slice`; ``hessian``: ``maxiter``,
+    eigenvectors at the checkpoint (:func:`~landscape_gym.cli.train_common.slice_plane`; ``hessian``: ``maxiter``,
     ``tol``; its CurvatureWarnings go to ``warn``), with the eigenvalues and κ in ``metadata["hessian"]``. Output:
     ``<out>/landscape.npz``, ``.json``, ``.png`` (default ``out``: next to the checkpoint), and with ``diagnostics``
     ``landscape_diagnostics.png`` (the slice beside each point's episode length, terminated fraction and standard
@@ -591,10 +601,7 @@ def slice_checkpoint(path: str | Path, *, out: str | Path | None = None, resolut
             if logged_plane and ck.snapshot is not None and warn is not None:
                 warn(f"{ck.path.parent} keeps no logged plane (no plane.npz or landscape.npz): a new random plane "
                      f"is drawn at the snapshot (seed {ck.seed}, {ck.normalization} normalization)")
-            ls = plane_slice(ck.objective, plane, extent=ck.extent, resolution=resolution, seed=ck.seed,
-                             normalization=ck.normalization, center_name=CENTER_NAME, progress=progress,
-                             batch_size=ck.batch_size(resolution),
-                             metadata={**ck.metadata, "plane_source": "new"}, hessian=hessian, warn=warn)
+            ls = _slice_on_new_plane(ck, plane, resolution, progress, hessian, warn)
             ext = ck.extent
             plane_words = ("Hessian plane" if plane == "hessian"
                            else f"new random plane (seed {ck.seed}, {ck.normalization})")
@@ -609,8 +616,9 @@ def slice_checkpoint(path: str | Path, *, out: str | Path | None = None, resolut
 
 
 def slice_snapshot(path: str | Path, **options: Any) -> Path:
-    """:func:`slice_checkpoint` of a callback snapshot folder's ``model.zip`` (``options``: its own but
-    ``overrides``), on the eval env and settings of its ``snapshot.json`` (and ``vecnormalize.pkl``, if any)."""
+    """A slice by :func:`~landscape_gym.grid.slicing.take_slice` of a callback snapshot folder's ``model.zip`` on
+    its logged plane: :func:`slice_checkpoint` (``options``: its own but ``overrides``), on the eval env and settings
+    of its ``snapshot.json`` (and ``vecnormalize.pkl``, if any)."""
     return slice_checkpoint(path, snapshot=True, **options)
 
 

@@ -42,15 +42,15 @@ from landscape_gym.cli.train_common import (
     log,
     log_final,
     log_results,
-    plane_slice,
     save_curve,
     save_landscape,
     slice_every,
     slice_normalization,
+    slice_plane,
     slice_seed,
 )
 from landscape_gym.envs.factory import EnvFactory
-from landscape_gym.grid.slicing import EmptySliceError
+from landscape_gym.grid.slicing import EmptySliceError, take_slice
 
 __all__ = ["train_cmaes"]
 
@@ -278,11 +278,12 @@ def _final_slice(cfg: Config, objective: Any, result: Any, horizon: int, run_dir
     ls = load_complete_landscape(stem)
     if ls is None:  # a random plane, or the Hessian's extreme eigenvectors at the optimum (landscape.plane)
         try:
-            ls = plane_slice(objective, ls_cfg.plane, center=result.xbest, extent=ls_cfg.extent,
-                             resolution=ls_cfg.final_resolution, seed=slice_seed(cfg),
-                             normalization=slice_normalization(ls_cfg.normalization, policy=False),
-                             center_name="best solution found", batch_size=ls_cfg.final_resolution ** 2,
-                             progress=cfg.progress and interactive(), warn=log.warning, metadata={"kind": "trajectory"})
+            plane, meta = slice_plane(objective, ls_cfg.plane, center=result.xbest, seed=slice_seed(cfg),
+                                      normalization=slice_normalization(ls_cfg.normalization, policy=False),
+                                      warn=log.warning)
+            ls = take_slice(objective, plane, extent=ls_cfg.extent, resolution=ls_cfg.final_resolution,
+                            batch_size=ls_cfg.final_resolution ** 2, progress=cfg.progress and interactive(),
+                            center_name="best solution found", metadata={"kind": "trajectory", **meta}).landscape
         except EmptySliceError as err:  # the best sequence is saved: the run's results stand without its slice
             log.warning("final slice skipped: %s", err)
             return {"final_landscape": None, "final_landscape_error": str(err)}

@@ -7,11 +7,12 @@ Holds:
 - :func:`slice_normalization`: a direction normalization with ``"auto"`` resolved: ``"filter"`` for a policy
   network (Li et al.), ``"unit"`` for a flat trajectory.
 - :func:`slice_seed`: the seed of the slice directions (``landscape.seed``, or the run's seed).
-- :func:`plane_slice`: a slice of an objective around its center on a ``landscape.plane``: seeded random directions,
-  or the two extreme Hessian eigenvectors (:func:`~landscape_gym.analysis.curvature.hessian_plane`), with the
-  eigenvalues and κ in the landscape's metadata (``"hessian"``); :func:`hessian_text` says them in one line;
-  :func:`random_directions`: its random plane; :func:`policy_objective`: the objective of an SB3 model's actor that
-  such a slice evaluates.
+- :func:`slice_plane`: the plane of a slice of an objective around its center on a ``landscape.plane``: seeded
+  random directions (:func:`~landscape_gym.analysis.plane_kinds.make_plane`), or the two extreme Hessian
+  eigenvectors (:func:`~landscape_gym.analysis.curvature.hessian_plane`), with the eigenvalues and κ as the
+  metadata the slice adds (``"hessian"``); the caller takes the slice (:func:`~landscape_gym.grid.slicing.take_slice`).
+  :func:`hessian_text` says the eigenvalues in one line; :func:`policy_objective`: the objective of an SB3 model's
+  actor that such a slice evaluates.
 - :func:`save_curve`: ``curve.npz``, best return so far against simulated steps (Fig. 17/18).
 - :func:`save_landscape`: a slice as ``<stem>.npz``/``.json`` and its figure ``<stem>.png`` (the final slice of a
   run: ``final_landscape.*``; an offline slice: ``landscape.*``).
@@ -34,7 +35,7 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,9 +44,12 @@ from landscape_gym.cli.config import PLANES, Config
 from landscape_gym.common.triggers import EveryN
 from landscape_gym.common.validation import check_choice
 
+if TYPE_CHECKING:
+    from landscape_gym.grid.planes import Plane
+
 __all__ = ["Progress", "hessian_text", "horizon_text", "interactive", "load_complete_landscape", "log_final",
-           "log_results", "plane_slice", "policy_objective", "random_directions", "save_curve", "save_landscape",
-           "slice_every", "slice_normalization", "slice_seed"]
+           "log_results", "policy_objective", "save_curve", "save_landscape", "slice_every", "slice_normalization",
+           "slice_plane", "slice_seed"]
 
 log = logging.getLogger("landscape_gym.cli.run")
 
@@ -68,57 +72,73 @@ def slice_seed(cfg: Config) -> int:
     return int(cfg.seed if cfg.landscape.seed is None else cfg.landscape.seed)
 
 
+def slice_plane(objective: Any, kind: str = "random", *, seed: int, normalization: str, center: Any = None,
+                hessian: dict[str, Any] | None = None, warn: Callable[[str], None] | None = None
+                ) -> tuple[Plane, dict[str, Any]]:
+    """The plane of a slice of ``objective`` around ``center`` (default its center) on ``kind`` (one of
+    :data:`~landscape_gym.cli.config.PLANES`), and the metadata it adds to the slice's; the caller takes the slice
+    (:func:`~landscape_gym.grid.slicing.take_slice`).
+
+    ``"random"``: ``make_plane("random", ...)`` at the objective's center (``seed``, ``normalization``; filter and
+    layer normalization read the objective's ``shapes``), moved to ``center``; no metadata. ``"hessian"``: the unit
+    eigenvectors of the largest- and smallest-|λ| ends of the Hessian's spectrum at ``center``
+    (:func:`~landscape_gym.analysis.curvature.hessian_plane`, ``pair="extremes"``; autograd for a TorchObjective, else
+    finite differences; ``hessian``: its options, e.g. ``maxiter``, ``tol``; the Lanczos start vector is seeded with
+    ``seed``); a slice's ``extent`` is then a distance in parameter space, as in the callbacks' Hessian slices. The
+    eigenvalues, κ and whether they are resolved are the metadata's ``"hessian"``; each
+    :class:`~landscape_gym.analysis.curvature.CurvatureWarning` goes to ``warn`` (default: warned again).
+    """
+    from landscape_gym.analysis.plane_kinds import make_plane
+
+    kind = check_choice(str(kind), "plane", PLANES)
+    point = np.asarray(objective.center if center is None else center, dtype=np.float64)
+    if kind == "random":
+        plane = make_plane("random", objective.center, objective=objective, seed=seed, normalization=normalization)
+        return plane.at(point), {}
+    plane, notes = _hessian_plane(objective, point, {"seed": seed, **(hessian or {})})
+    for note in notes:
+        if warn is not None:
+            warn(note)
+        else:
+            from landscape_gym.analysis.curvature import CurvatureWarning
+
+            warnings.warn(note, CurvatureWarning, stacklevel=2)
+    from landscape_gym.analysis.health import hessian_summary
+
+    return plane, {"hessian": {**hessian_summary(plane), "warnings": notes}}
+
+
 def plane_slice(objective: Any, plane: str = "random", *, extent: float, resolution: int, seed: int,
                 normalization: str, center_name: str, batch_size: int | None = None, progress: bool = False,
                 metadata: dict[str, Any] | None = None, hessian: dict[str, Any] | None = None,
                 warn: Callable[[str], None] | None = None, center: Any = None) -> Any:
-    """The slice of ``objective`` around ``center`` (default its center) on ``plane`` (one of
-    :data:`~landscape_gym.cli.config.PLANES`).
-
-    ``"random"``: :func:`~landscape_gym.grid.planes.random_plane` (``seed``, ``normalization``; filter and layer
-    normalization read the objective's ``shapes``). ``"hessian"``: the unit eigenvectors of the largest- and
-    smallest-|λ| ends of the Hessian's spectrum at the center (:func:`~landscape_gym.analysis.curvature.hessian_plane`,
-    ``pair="extremes"``; autograd for a TorchObjective, else finite differences; ``hessian``: its options, e.g.
-    ``maxiter``, ``tol``; the Lanczos start vector is seeded with ``seed``); ``extent`` is then a distance in
-    parameter space, as in the callbacks' Hessian slices. The eigenvalues, κ and whether they are resolved go into
-    ``metadata["hessian"]``; each :class:`~landscape_gym.analysis.curvature.CurvatureWarning` goes to ``warn`` (default:
-    warned again).
-    """
+    """Deprecated (since 0.3, goes in 0.4): :func:`slice_plane`, then
+    :func:`~landscape_gym.grid.slicing.take_slice`; returns the slice's landscape."""
+    from landscape_gym.common.deprecation import warn_deprecated
     from landscape_gym.grid.slicing import take_slice
 
-    plane = check_choice(str(plane), "plane", PLANES)
-    meta = dict(metadata or {})
-    point = np.asarray(objective.center if center is None else center, dtype=np.float64)
-    if plane == "random":
-        directions = random_directions(objective, seed=seed, normalization=normalization).at(point)
-    else:
-        directions, notes = _hessian_plane(objective, point, {"seed": seed, **(hessian or {})})
-        for note in notes:
-            if warn is not None:
-                warn(note)
-            else:
-                from landscape_gym.analysis.curvature import CurvatureWarning
-
-                warnings.warn(note, CurvatureWarning, stacklevel=2)
-        from landscape_gym.analysis.health import hessian_summary
-
-        meta["hessian"] = {**hessian_summary(directions), "warnings": notes}
+    warn_deprecated("landscape_gym.cli.train_common.plane_slice", "slice_plane(...) and then take_slice(...)",
+                    since="0.3", skip_files=(__file__,))
+    directions, meta = slice_plane(objective, plane, seed=seed, normalization=normalization, center=center,
+                                   hessian=hessian, warn=warn)
     return take_slice(objective, directions, extent=extent, resolution=resolution, batch_size=batch_size,
-                      progress=progress, center_name=center_name, metadata=meta).landscape
+                      progress=progress, center_name=center_name, metadata={**(metadata or {}), **meta}).landscape
 
 
 def random_directions(objective: Any, *, seed: int, normalization: str) -> Any:
-    """The random :class:`~landscape_gym.grid.planes.Plane` of a slice around ``objective.center`` (filter and layer
-    normalization read the objective's ``shapes``); the length of its ``u`` is how far a slice of extent 1 reaches."""
+    """Deprecated (since 0.3, goes in 0.4): ``make_plane("random", objective.center, objective=objective, ...)``."""
     from landscape_gym.analysis.plane_kinds import make_plane
+    from landscape_gym.common.deprecation import warn_deprecated
 
+    warn_deprecated("landscape_gym.cli.train_common.random_directions",
+                    'make_plane("random", objective.center, objective=objective, seed=..., normalization=...)',
+                    since="0.3", skip_files=(__file__,))
     return make_plane("random", objective.center, objective=objective, seed=seed, normalization=normalization)
 
 
 def policy_objective(model: Any, make: Any, **kwargs: Any) -> Any:
     """The :class:`~landscape_gym.objectives.policy.SB3PolicyObjective` of ``model`` on ``make`` (``kwargs``: its
-    arguments), built with the global random streams left as they were (as
-    :func:`~landscape_gym.grid.slicing.policy_landscape` builds it)."""
+    arguments), built with the global random streams left as they were; the caller closes it."""
     from landscape_gym.common.threads import isolated_global_state
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
@@ -147,7 +167,7 @@ def _hessian_plane(objective: Any, point: Any, options: dict[str, Any]) -> tuple
 
 
 def hessian_text(summary: dict[str, Any]) -> str:
-    """One line about a Hessian plane (``metadata["hessian"]`` of :func:`plane_slice`): eigenvalues, κ, resolved.
+    """One line about a Hessian plane (``metadata["hessian"]`` of :func:`slice_plane`): eigenvalues, κ, resolved.
 
     >>> hessian_text({"eigenvalue_u": -12.5, "eigenvalue_v": -0.05, "kappa": 250.0, "kappa_kind": "condition_number",
     ...               "resolvable": True, "method": "fd", "n_evaluations": 1234})

@@ -325,8 +325,8 @@ def _final_slice(cfg: Config, model: Any, make: EnvFactory, horizon: int | None,
     ``writer`` is the callback's :class:`~landscape_gym.callbacks.LandscapeTensorBoardWriter` (its colour scale
     goes on to the final slice) or, when training did not run in this process, the TensorBoard folder.
     """
-    from landscape_gym.cli.train_common import hessian_text, interactive, plane_slice, policy_objective
-    from landscape_gym.grid.slicing import EmptySliceError
+    from landscape_gym.cli.train_common import hessian_text, interactive, policy_objective, slice_plane
+    from landscape_gym.grid.slicing import EmptySliceError, take_slice
 
     ls_cfg = cfg.landscape
     if not ls_cfg.final_resolution:
@@ -337,11 +337,12 @@ def _final_slice(cfg: Config, model: Any, make: EnvFactory, horizon: int | None,
         f = policy_objective(model, make, n_episodes=ls_cfg.final_episodes or ls_cfg.episodes, max_steps=horizon,
                              deterministic=ls_cfg.deterministic, seed=slice_seed(cfg))
         try:
-            ls = plane_slice(f, ls_cfg.plane, extent=ls_cfg.extent, resolution=ls_cfg.final_resolution,
-                             seed=slice_seed(cfg), normalization=slice_normalization(ls_cfg.normalization, policy=True),
-                             center_name="trained policy", batch_size=ls_cfg.final_resolution,
-                             progress=cfg.progress and interactive(), warn=log.warning,
-                             metadata={"kind": "policy", "algorithm": type(model).__name__})
+            directions, meta = slice_plane(f, ls_cfg.plane, seed=slice_seed(cfg), warn=log.warning,
+                                           normalization=slice_normalization(ls_cfg.normalization, policy=True))
+            ls = take_slice(f, directions, extent=ls_cfg.extent, resolution=ls_cfg.final_resolution,
+                            batch_size=ls_cfg.final_resolution, progress=cfg.progress and interactive(),
+                            center_name="trained policy",
+                            metadata={"kind": "policy", "algorithm": type(model).__name__, **meta}).landscape
         except EmptySliceError as err:  # the trained model is saved: the run's results stand without its slice
             log.warning("final slice skipped: %s", err)
             return {"final_landscape": None, "final_landscape_error": str(err)}

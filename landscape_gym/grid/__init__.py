@@ -5,20 +5,23 @@ taken the way every run takes it.
   (:func:`random_plane`, :func:`eigenvector_plane`, :func:`pca_plane`, :func:`plane_from_directions`).
 - :mod:`~landscape_gym.grid.landscape`: :func:`evaluate` (the grid, in batches and chunks), :class:`Landscape`
   (values, coordinates and provenance) and :func:`load_landscape`.
-- :mod:`~landscape_gym.grid.slicing`: :func:`take_slice` (a plane, its grid, analytics and sinks in one call).
+- :mod:`~landscape_gym.grid.slicing`: :func:`take_slice`, the one function that takes a slice (a plane, its grid,
+  analytics and sinks in one call), and the :class:`Slice` it returns.
 - :mod:`~landscape_gym.grid.chunk_store` and :mod:`~landscape_gym.grid.execution`: finished chunks on disk that a
   rerun trusts, and where chunks run (this process, a process pool, ray).
 """
 
+
+from landscape_gym.common.deprecation import renamed_attributes
 from landscape_gym.grid.landscape import Landscape, evaluate, grid_coordinates, load_landscape
 from landscape_gym.grid.planes import Plane, eigenvector_plane, pca_plane, plane_from_directions, random_plane
-from landscape_gym.grid.slicing import EmptySliceError, SliceResult, take_slice
+from landscape_gym.grid.slicing import EmptySliceError, Slice, take_slice
 
 __all__ = [
     "EmptySliceError",
     "Landscape",
     "Plane",
-    "SliceResult",
+    "Slice",
     "eigenvector_plane",
     "evaluate",
     "grid_coordinates",
@@ -28,3 +31,6 @@ __all__ = [
     "random_plane",
     "take_slice",
 ]
+
+
+__getattr__ = renamed_attributes(__name__, {"SliceResult": (Slice, "landscape_gym.grid.Slice")}, since="0.3")

@@ -8,7 +8,7 @@ Holds:
   ``simulated_steps`` counter left as it was, then save the :class:`~landscape_gym.grid.landscape.Landscape` and hand it
   to a sink (the TensorBoard writer). The SB3 callback, the CMA-ES hook, the offline command and the app's final slices
   all go through it.
-- :class:`SliceResult`: what a slice gave (landscape, saved path, logged scalars, evaluation seconds).
+- :class:`Slice`: one slice: its landscape, where it was saved, what was logged, how long it took.
 - :class:`EmptySliceError`: a slice whose every value is NaN (every point failed or was cut): raised like any
   failure of a slice, so the callbacks count it (``landscape/errors``), warn and log it as a failed slice.
 - :class:`LandscapeSink`: what a sink must offer (``log(landscape, step, *, eval_seconds, title, extra_scalars)``);
@@ -16,9 +16,9 @@ Holds:
 - :class:`BudgetedObjective`: an objective that answers NaN ("not evaluated") for every batch that starts after a
   deadline, except the batch holding the slice centre, so a slice stops on time and always has its centre value.
 - :func:`check_grid`: the checks of a logged slice's ``resolution`` (at least 3 points per axis) and ``extent``.
-- :func:`policy_landscape`: a random slice of the mean return around an SB3 model's actor (filter-normalized
-  directions by default, as Li et al.).
-- :func:`trajectory_landscape`: a random slice of a trajectory objective around an action sequence.
+- ``policy_landscape``, ``trajectory_landscape`` (deprecated): a random slice around an SB3 model's actor
+  or an action sequence; :func:`take_slice` of the objective on ``make_plane("random", ...)``
+  (:func:`~landscape_gym.analysis.plane_kinds.make_plane`) takes it.
 - :func:`check_center_name`: the check of a slice's center name.
 - :func:`uncounted`: the objective's ``simulated_steps`` counter put back after evaluations that are not the
   optimizer's (a slice, a curvature probe, a line).
@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from landscape_gym.common.deprecation import renamed_attributes, warn_deprecated
 from landscape_gym.common.threads import isolated_global_state
 from landscape_gym.common.validation import check_bool, check_int, check_mapping, check_number, check_pair, check_path
 from landscape_gym.grid.chunk_store import _json_default
@@ -66,12 +67,10 @@ __all__ = [
     "BudgetedObjective",
     "EmptySliceError",
     "LandscapeSink",
-    "SliceResult",
+    "Slice",
     "check_center_name",
     "check_grid",
-    "policy_landscape",
     "take_slice",
-    "trajectory_landscape",
     "uncounted",
 ]
 
@@ -155,8 +154,9 @@ class LandscapeSink(Protocol):
 
 
 @dataclass(frozen=True)
-class SliceResult:
-    """One slice taken by :func:`take_slice`."""
+class Slice:
+    """One slice: its landscape, where it was saved, what was logged, how long it took (what :func:`take_slice`
+    returns)."""
 
     landscape: Landscape
     """The evaluated grid (NaN where a time budget cut it)."""
@@ -202,7 +202,7 @@ def take_slice(
     extra_scalars: dict[str, float] | None = None,
     progress: bool = False,
     center_name: str | None = None,
-) -> SliceResult:
+) -> Slice:
     """Evaluate ``objective`` on a ``resolution`` grid of half-width ``extent`` over ``plane``, save and log it.
 
     ``plane`` is already centred where the slice is taken (:meth:`Plane.at`). Points go to the objective
@@ -248,7 +248,7 @@ def take_slice(
         if sink is not None:
             scalars = sink.log(landscape, int(step or 0), eval_seconds=seconds, title=title,
                                extra_scalars=extra_scalars)
-    return SliceResult(landscape=landscape, path=path, scalars=dict(scalars), seconds=seconds)
+    return Slice(landscape=landscape, path=path, scalars=dict(scalars), seconds=seconds)
 
 
 @contextmanager
@@ -312,15 +312,28 @@ def _row_length(resolution: Any) -> int:
     return int(resolution)
 
 
+__getattr__ = renamed_attributes(__name__, {"SliceResult": (Slice, "landscape_gym.grid.Slice")}, since="0.3")
+
+
+_REPLACEMENT = 'take_slice(objective, make_plane("random", ...), ...)'
+"""What the deprecated random slices are (:func:`~landscape_gym.analysis.plane_kinds.make_plane`)."""
+
+
 def policy_landscape(model: Any, make_env: Any, *, resolution: int = 51, extent: float = 1.0, episodes: int = 1,
                      deterministic: bool = True, normalization: str = "filter", seed: int = 0,
                      max_steps: int | None = None, progress: bool = False,
                      center_name: str = "policy") -> Landscape:
-    """Mean return of ``episodes`` episodes on a ``resolution``² grid around ``model``'s actor.
+    """Deprecated: use ``take_slice(objective, make_plane("random", ...), ...)``.
 
-    ``center_name``: what the actor is (default ``"policy"``, the current policy; a run's final slice says
-    ``"trained policy"``, an offline slice ``"checkpoint"``).
+    Mean return of ``episodes`` episodes on a ``resolution``² grid around ``model``'s actor: the landscape of the
+    slice by :func:`take_slice` of ``SB3PolicyObjective(model, make_env, n_episodes=episodes, max_steps=max_steps,
+    deterministic=deterministic, seed=seed)`` (built with the global random streams left as they were, closed
+    after) on ``make_plane("random", f.center, objective=f, seed=seed, normalization=normalization)``, one grid row
+    per batch, ``metadata={"kind": "policy", "algorithm": type(model).__name__}``.
     """
+    warn_deprecated("landscape_gym.grid.slicing.policy_landscape",
+                    f"{_REPLACEMENT} of objective = SB3PolicyObjective(model, make_env, ...)", since="0.3",
+                    skip_files=(__file__,))
     from landscape_gym.objectives.policy import SB3PolicyObjective
 
     check_center_name(center_name)
@@ -342,11 +355,14 @@ def policy_landscape(model: Any, make_env: Any, *, resolution: int = 51, extent:
 def trajectory_landscape(objective: Any, center: np.ndarray, *, resolution: int = 51, extent: float = 1.0,
                          normalization: str = "unit", seed: int = 0, progress: bool = False,
                          center_name: str = "center") -> Landscape:
-    """Return of the action sequences on a ``resolution``² grid around ``center``.
+    """Deprecated: use ``take_slice(objective, make_plane("random", ...), ...)``.
 
-    ``center_name``: what ``center`` is (``"optimum"`` for the best sequence an optimizer found, ``"checkpoint"``
-    for a saved one; default ``"center"``, drawn as "slice center").
+    Return of the action sequences on a ``resolution``² grid around ``center``: the landscape of the slice by
+    :func:`take_slice` of ``objective`` on ``make_plane("random", center, seed=seed, normalization=normalization)``,
+    the whole grid in one batch, ``metadata={"kind": "trajectory"}``.
     """
+    warn_deprecated("landscape_gym.grid.slicing.trajectory_landscape", _REPLACEMENT, since="0.3",
+                    skip_files=(__file__,))
     check_center_name(center_name)
     progress = check_bool(progress, "progress")
     plane = random_plane(np.asarray(center, dtype=np.float64), seed=seed, normalization=normalization)

@@ -139,7 +139,8 @@ def slice_path(
     metadata: dict[str, Any] | None = None,
     progress: bool = False,
 ) -> PathSlice:
-    """Slice ``objective`` on a plane through the final snapshot of ``path`` (n, d) and project the path onto it.
+    """A slice by :func:`~landscape_gym.grid.slicing.take_slice` of ``objective`` on a plane through the final snapshot
+    of ``path`` (n, d), and the path projected onto it.
 
     The plane: ``plane`` moved to the final snapshot when given (e.g. a run's own filter-normalized random plane),
     else :func:`~landscape_gym.analysis.optimizer_path.path_plane` of ``kind`` (one of ``PATH_PLANES``: ``"pca"``, the

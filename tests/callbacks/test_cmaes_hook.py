@@ -211,7 +211,7 @@ def test_the_slices_of_a_run_share_one_colour_scale_by_default(tmp_path):
     assert hook.writer.color_scale.limits == (float(values.min()), float(values.max()))  # "running": the union
 
 
-def test_a_resumed_hook_keeps_its_plane_slices_and_path(tmp_path):
+def test_a_resumed_hook_keeps_its_plane_its_slices_and_its_path(tmp_path):
     f = CountingSphere()
     first = CMAESLandscapeHook(tmp_path / "a", every_generations=2, resolution=3, path=True)
     for g in range(1, 4):

@@ -1,6 +1,6 @@
 """Every slice names its center in ``metadata["center"]``, and the name survives the save: the SB3 callback's slices
-(the current policy), the CMA-ES hook's (the CMA-ES mean), and slices taken by ``take_slice`` and
-``trajectory_landscape`` with a name of their own."""
+(the current policy), the CMA-ES hook's (the CMA-ES mean), and slices taken by ``take_slice`` with a name of their
+own."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from stable_baselines3 import PPO
 
+from landscape_gym.analysis.plane_kinds import make_plane
 from landscape_gym.callbacks import CMAESLandscapeHook, LandscapeCallback
 from landscape_gym.grid.landscape import load_landscape
 from landscape_gym.grid.planes import random_plane
-from landscape_gym.grid.slicing import check_center_name, take_slice, trajectory_landscape
+from landscape_gym.grid.slicing import check_center_name, take_slice
 from landscape_gym.objectives.synthetic import IllConditionedQuadratic
 from landscape_gym.plotting import center_label
 
@@ -49,10 +50,9 @@ def test_take_slice_names_the_center_and_the_name_is_saved(tmp_path):
     assert "center" not in unnamed.metadata and center_label(unnamed) == "slice center"
 
 
-def test_trajectory_landscape_names_its_center():
+def test_a_slice_around_an_optimum_names_it():
     f = IllConditionedQuadratic(dim=4, k=1, eps=0.0)
-    assert trajectory_landscape(f, f.center, resolution=3).metadata["center"] == "center"
-    named = trajectory_landscape(f, f.center, resolution=3, center_name="optimum")
+    named = take_slice(f, make_plane("random", f.center), extent=1.0, resolution=3, center_name="optimum").landscape
     assert named.metadata["center"] == "optimum" and center_label(named) == "optimum found"
 
 
@@ -64,5 +64,3 @@ def test_a_bad_center_name_is_refused_naming_the_argument(bad):
     if bad is not None:
         with pytest.raises(ValueError, match="`center_name`"):
             take_slice(f, random_plane(f.center, seed=0), extent=1.0, resolution=3, center_name=bad)
-        with pytest.raises(ValueError, match="`center_name`"):
-            trajectory_landscape(f, f.center, resolution=3, center_name=bad)
