@@ -56,7 +56,7 @@ from landscape_gym.common.validation import check_bool, check_choice, check_int,
 from landscape_gym.envs.factory import as_env_factory, build_env
 from landscape_gym.grid.planes import BIAS_MODES, NORMALIZATIONS, Plane, normalization_shapes
 from landscape_gym.grid.slicing import check_grid
-from landscape_gym.plotting.color_scale import ColorScale
+from landscape_gym.plotting.color_scale import RunColorLimits
 from landscape_gym.wrappers.determinism import require_determinism
 
 from .background import state_digest
@@ -141,7 +141,7 @@ class LandscapeLogger:
             (False; call :meth:`finish` when done). :meth:`close` always finishes.
         color_limits: the colour scale of the images over the run: ``"running"`` (default: the union of the
             ranges so far), ``"first"``, ``(lo, hi)`` or ``None`` (each image its own range)
-            (:class:`~landscape_gym.plotting.color_scale.ColorScale`).
+            (:class:`~landscape_gym.plotting.color_scale.RunColorLimits`).
         directions: ``"random"`` (one seeded plane for the run) or ``"hessian"`` (at each snapshot, the plane of
             the two extreme Hessian eigenvectors there; ``hessian_options`` go to
             :func:`~landscape_gym.analysis.curvature.hessian_plane`).
@@ -210,7 +210,7 @@ class LandscapeLogger:
         on_error: str = "warn",
         finish_timeout: float | None = None,
         wait_at_end: bool = True,
-        color_limits: str | tuple[float, float] | ColorScale | None = "running",
+        color_limits: str | tuple[float, float] | RunColorLimits | None = "running",
         directions: str = "random",
         hessian_options: dict[str, Any] | None = None,
         health: tuple[str, ...] | str | None = (),
@@ -289,7 +289,7 @@ class LandscapeLogger:
         self.verbose = int(verbose)
         self.faults = SliceFaults(self.owner, on_error=on_error, verbose=verbose, writer=lambda: self.writer)
         """Skipped, late and failed slices (counts by reason, error messages)."""
-        scale = color_limits if isinstance(color_limits, ColorScale) else ColorScale(color_limits)
+        scale = color_limits if isinstance(color_limits, RunColorLimits) else RunColorLimits(color_limits)
         self.runner = SliceRunner(self.faults, mode=mode, max_backlog=max_backlog, on_full=on_full,
                                   color_scale=scale, verbose=verbose)
         """Where the slices are taken (the worker, or here), with their results."""
@@ -347,7 +347,7 @@ class LandscapeLogger:
                        "``<save_dir>/landscapes.npz``).")
     slice_seconds = property(lambda self: self.runner.slice_seconds, doc="Evaluation seconds of the slices taken.")
     wait_seconds = property(lambda self: self.runner.wait_seconds, doc="Seconds training waited for a full queue.")
-    color_scale = property(lambda self: self.runner.color_scale, doc="The run's colour scale.")
+    color_scale = property(lambda self: self.runner.color_scale, doc="The run's colour limits (RunColorLimits).")
     skipped = property(lambda self: self.faults.skipped, doc="Slices that were due and got no landscape (every "
                        "reason; ``faults.by_reason`` says which).")
     thread_seconds = property(lambda self: self.budget.thread_seconds, doc="Seconds the training thread spent on "

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from landscape_gym.common.atomic_files import atomic_write_bytes
-from landscape_gym.plotting.color_scale import ColorScale
+from landscape_gym.plotting.color_scale import RunColorLimits
 
 from .tensorboard import LandscapeTensorBoardWriter
 
@@ -39,7 +39,8 @@ def find_run_folder(logger: Any, log_dir: Path | None) -> tuple[Path, Any]:
     return Path(tb.writer.get_logdir()), tb.writer
 
 
-def make_writer(run_dir: Path, sb3_writer: Any, color_scale: ColorScale, *, layout: bool) -> LandscapeTensorBoardWriter:
+def make_writer(run_dir: Path, sb3_writer: Any, color_scale: RunColorLimits, *,
+                layout: bool) -> LandscapeTensorBoardWriter:
     """A writer sharing SB3's ``SummaryWriter`` when there is one, else with its own event file in ``run_dir``."""
     target = {"writer": sb3_writer} if sb3_writer is not None else {"log_dir": run_dir}
     return LandscapeTensorBoardWriter(**target, color_limits=color_scale, layout=layout)

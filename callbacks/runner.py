@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from landscape_gym.common.validation import check_choice, check_int
-from landscape_gym.plotting.color_scale import ColorScale
+from landscape_gym.plotting.color_scale import RunColorLimits
 
 from .background import MODES, ON_FULL, SliceJob, SliceSpec, SliceWorker, WorkerSetup, record_history
 from .faults import LandscapeWarning, SliceFaults
@@ -48,8 +48,9 @@ class SliceRunner:
         mode: one of :data:`~landscape_gym.callbacks.background.MODES`.
         max_backlog: ``"async"``: snapshots that may wait behind the one being sliced.
         on_full: ``"async"``, with ``max_backlog`` waiting: ``"wait"`` for room or ``"skip"`` the slice.
-        color_scale: the run's colour scale (handed to each worker; the limits of every result are taken back into
-            this one object, in place, so each writer that holds it draws on the run's current scale).
+        color_scale: the run's colour limits (a :class:`~landscape_gym.plotting.color_scale.RunColorLimits`,
+            handed to each worker; the limits of every result are taken back into this one object, in place, so
+            each writer that holds it draws on the run's current limits).
         verbose: 1 prints a line per slice.
 
     :meth:`bind` gives it the current ``learn()``'s objective, slice settings and folders before any slice.
@@ -92,7 +93,7 @@ class SliceRunner:
         self._hparams: Callable[[], dict[str, Any]] = dict
 
     def state_dict(self) -> dict[str, Any]:
-        """The slices so far as picklable data: snapshot folders, history, colour scale, whether HParams is written,
+        """The slices so far as picklable data: snapshot folders, history, colour limits, whether HParams is written,
         and the jobs still in flight (``in_flight``: each job's step, snapshot state, folder, title and metadata;
         those of an earlier checkpoint not queued again yet come first)."""
         scale = self.color_scale
@@ -119,13 +120,16 @@ class SliceRunner:
             self.take(job)
         return [job.step for job in jobs]
 
-    def adopt_color_scale(self, scale: ColorScale | dict[str, Any] | None) -> None:
-        """Take the mode and limits of ``scale`` (a ColorScale or its plain data) into the run's own ColorScale."""
+    def adopt_color_scale(self, scale: RunColorLimits | dict[str, Any] | None) -> None:
+        """Take the mode and limits of ``scale`` (a RunColorLimits or its plain data) into the run's own."""
         if scale is None:
             return
-        mode, limits = (scale.mode, scale.limits) if isinstance(scale, ColorScale) else (scale["mode"], scale["limits"])
+        if isinstance(scale, RunColorLimits):
+            mode, limits = scale.mode, scale.limits
+        else:
+            mode, limits = scale["mode"], scale["limits"]
         if self.color_scale is None:
-            self.color_scale = ColorScale()
+            self.color_scale = RunColorLimits()
         self.color_scale.mode = mode
         self.color_scale.limits = None if limits is None else (float(limits[0]), float(limits[1]))
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from landscape_gym.common.validation import check_choice, check_int
 from landscape_gym.grid.landscape import Landscape
-from landscape_gym.plotting.color_scale import ColorScale
+from landscape_gym.plotting.color_scale import RunColorLimits
 
 from .tensorboard_tags import (
     FINAL_SCALAR_PREFIX,
@@ -170,12 +170,13 @@ class LandscapeTensorBoardWriter:
             mesh cannot be read there; the images and the report's 3D surface (axes, colour bar, the value under
             the mouse) show the same surface. On, each slice and the final one have a mesh, all on one colour and
             one height scale over the run.
-        color_limits: the colour scale of the images and meshes over the run: ``None`` (each slice its own
+        color_limits: the colour limits of the images and meshes over the run: ``None`` (each slice its own
             range), ``"first"`` (the first slice's range for every later one), ``"running"`` (the union of the
-            ranges so far), a fixed ``(lo, hi)``, or a :class:`~landscape_gym.plotting.color_scale.ColorScale` to share
-            (for example across writers of one run). A value outside the limits takes the nearest limit's colour.
-            On a log scale the limits are gaps to the best value, from the slices' floor (the smallest so far with
-            ``"running"``, else the first's) to the width of the run's range: a colour is one gap at every step.
+            ranges so far), a fixed ``(lo, hi)``, or a :class:`~landscape_gym.plotting.color_scale.RunColorLimits`
+            to share (for example across writers of one run). A value outside the limits takes the nearest limit's
+            colour. On a log scale the limits are gaps to the best value, from the slices' floor (the smallest so
+            far with ``"running"``, else the first's) to the width of the run's range: a colour is one gap at every
+            step.
         layout: write the Custom Scalars layout (:func:`custom_scalars_layout`, the charts this run has data for)
             when the writer is closed, unless the run's folder has one.
         run_name: the run's name in the image titles (default: the run folder's name, ``<run>`` of
@@ -208,7 +209,7 @@ class LandscapeTensorBoardWriter:
         scale: str = "linear",
         log_image: bool = True,
         log_mesh: bool = False,
-        color_limits: str | tuple[float, float] | ColorScale | None = None,
+        color_limits: str | tuple[float, float] | RunColorLimits | None = None,
         layout: bool = True,
         run_name: str | None = None,
     ) -> None:
@@ -219,8 +220,10 @@ class LandscapeTensorBoardWriter:
         from landscape_gym.plotting import SCALES
 
         self.dpi, scale = check_int(dpi, "dpi", low=10), check_choice(scale, "scale", SCALES)
-        self.color_scale = color_limits if isinstance(color_limits, ColorScale) else ColorScale(color_limits)
-        """The run's colour scale (its ``limits`` are those of the last image)."""
+        self.color_scale = (color_limits if isinstance(color_limits, RunColorLimits)
+                            else RunColorLimits(color_limits))
+        """The run's colour limits (a :class:`~landscape_gym.plotting.color_scale.RunColorLimits`; its ``limits``
+        are those of the last image)."""
         if writer is None:
             from torch.utils.tensorboard import SummaryWriter
 

@@ -1,4 +1,4 @@
-"""One colour scale over many slices: ColorScale's modes, the figures' ``color_limits`` and the animation."""
+"""One colour scale over many slices: the modes of RunColorLimits, the figures' ``color_limits`` and the animation."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 import landscape_gym.plotting as plotting
 from landscape_gym.grid.landscape import Landscape
 from landscape_gym.grid.planes import plane_from_directions
-from landscape_gym.plotting.color_scale import ColorScale, check_color_limits, value_range
+from landscape_gym.plotting.color_scale import RunColorLimits, check_color_limits, value_range
 from landscape_gym.runs.animation import ANIMATION_NAME, animate_run, animation_bytes, write_animation
 
 AB = np.linspace(-1.0, 1.0, 3)
@@ -29,17 +29,17 @@ HIGH = grid(np.arange(9.0).reshape(3, 3) + 10)  # 10 .. 18
 
 
 def test_modes():
-    first = ColorScale("first")
+    first = RunColorLimits("first")
     assert [first.update(ls) for ls in (LOW, HIGH)] == [(0.0, 8.0), (0.0, 8.0)]
-    running = ColorScale("running")
+    running = RunColorLimits("running")
     assert [running.update(ls) for ls in (HIGH, LOW)] == [(10.0, 18.0), (0.0, 18.0)]
-    fixed, own = ColorScale((1, 2)), ColorScale(None)
+    fixed, own = RunColorLimits((1, 2)), RunColorLimits(None)
     assert [fixed.update(ls) for ls in (LOW, HIGH)] == [(1.0, 2.0), (1.0, 2.0)]
     assert [own.update(ls) for ls in (LOW, HIGH)] == [None, None]
 
 
 def test_a_slice_without_finite_values_does_not_set_the_scale():
-    scale = ColorScale("first")
+    scale = RunColorLimits("first")
     assert scale.update(grid(np.full((3, 3), np.nan))) is None
     assert scale.update(LOW) == (0.0, 8.0)
     assert value_range([grid(np.full((3, 3), np.nan)), HIGH]) == (10.0, 18.0)
@@ -54,7 +54,7 @@ def test_bad_limits_are_refused(bad):
 @pytest.mark.parametrize("bad", ["firts", "", "Running"])
 def test_bad_modes_are_refused(bad):
     with pytest.raises(ValueError, match="color_limits"):
-        ColorScale(bad)
+        RunColorLimits(bad)
 
 
 def test_mesh_colours_follow_the_limits():
@@ -65,6 +65,14 @@ def test_mesh_colours_follow_the_limits():
     own = plotting.mesh_data(LOW)  # its own range, 0..8: the top value gets the top colour
     top = (np.array(colormaps["viridis"](1.0)[:3]) * 255).astype(np.uint8)
     np.testing.assert_array_equal(own["colors"][0, -1], top)
+
+
+def test_a_flat_mesh_takes_the_colour_of_a_flat_contour():
+    """The mesh's own colour range is the contours' (value_range): a flat slice is the middle colour in both."""
+    flat = grid(np.full((3, 3), 4.0))
+    middle = (np.array(colormaps["viridis"](0.5)[:3]) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(plotting.mesh_data(flat)["colors"][0], np.tile(middle, (9, 1)))
+    assert plotting.ColorMapping.over([flat]).norm(4.0) == pytest.approx(0.5)
 
 
 def test_contour_levels_span_the_limits():

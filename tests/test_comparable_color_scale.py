@@ -14,7 +14,7 @@ import landscape_gym.plotting
 from landscape_gym.grid.landscape import Landscape, load_landscape
 from landscape_gym.grid.planes import plane_from_directions
 from landscape_gym.plotting import ColorMapping, slice_figure
-from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS, ColorLimits, ColorScale
+from landscape_gym.plotting.color_scale import DEFAULT_COLOR_LIMITS, ColorLimits, RunColorLimits
 from landscape_gym.plotting.scales import FLAT_FRACTION, choose_scale, choose_shared_scale, color_coverage
 from landscape_gym.runs.animation import _scale_and_limits, write_animation
 
@@ -56,7 +56,7 @@ def test_successive_images_of_a_run_share_their_colour_limits(tmp_path, monkeypa
     from landscape_gym.callbacks import LandscapeTensorBoardWriter
 
     calls = _record_limits(monkeypatch)
-    writer = LandscapeTensorBoardWriter(tmp_path, color_limits=ColorScale(DEFAULT_COLOR_LIMITS), log_mesh=False)
+    writer = LandscapeTensorBoardWriter(tmp_path, color_limits=RunColorLimits(DEFAULT_COLOR_LIMITS), log_mesh=False)
     first = _return_slice(-10.0 + 15.0 * BOWL)  # -10 .. 5
     inside = _return_slice(-4.0 + 6.0 * BOWL)  # -4 .. 2: within the range so far
     beyond = _return_slice(-20.0 + 21.0 * BOWL)  # -20 .. 1: below it

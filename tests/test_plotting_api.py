@@ -252,9 +252,23 @@ def test_hessian_symlog_keeps_the_smallest_diagonal_decade_linear():
     im = draw_hessian(fig.add_subplot(1, 1, 1), h)
     assert isinstance(im.norm, SymLogNorm)
     assert im.norm.linthresh == pytest.approx(1.0)
-    assert im.norm.vmin == pytest.approx(-(1e5 + 2)) and im.norm.vmax == pytest.approx(1e5 + 2)
+    # Every entry >= 0: a sequential map over [0, max], the whole colour range for magnitudes.
+    assert im.norm.vmin == 0.0 and im.norm.vmax == pytest.approx(1e5 + 2) and im.get_cmap().name == "magma"
     (label,) = colorbar_labels(fig)
-    assert "symlog" in label and r"\partial^2" in label
+    assert "symlog" in label and r"\partial^2" in label and "every entry ≥ 0" in label
+    ticks = fig.axes[1].get_yticks()  # 5 decades: 0, then decades, no ±linthresh crowding 0's label
+    assert 0.0 in ticks and 1.0 not in ticks and max(ticks) <= 1e5 + 2
+
+
+def test_hessian_colours_follow_the_signs_of_the_entries():
+    fig = new_figure(3, 3)
+    negative = draw_hessian(fig.add_subplot(1, 2, 1), -np.diag([2.0, 50.0]))
+    assert (negative.norm.vmin, negative.norm.vmax) == (-50.0, 0.0) and negative.get_cmap().name == "magma_r"
+    mixed = draw_hessian(fig.add_subplot(1, 2, 2), np.array([[2.0, -0.2], [-0.2, 2.0]]))
+    assert (mixed.norm.vmin, mixed.norm.vmax) == (-2.0, 2.0) and mixed.get_cmap().name == "RdBu_r"
+    # brighter is larger |H_ij| on both sequential maps: the largest entry's colour is the light end
+    light = [np.mean(im.cmap(im.norm(v))[:3]) for im, v in ((negative, -50.0), (negative, -2.0))]
+    assert light[0] > light[1]
 
 
 def test_hessian_rejects_a_non_square_matrix():
@@ -262,7 +276,7 @@ def test_hessian_rejects_a_non_square_matrix():
     with pytest.raises(ValueError, match="`h`"):
         draw_hessian(fig.add_subplot(1, 1, 1), np.zeros((2, 3)))
     with pytest.raises(ValueError, match="`scale`"):
-        hessian_figure(np.eye(2), scale="log")
+        hessian_figure(np.eye(2), scale="cubic")
 
 
 # -- bands -----------------------------------------------------------------------------------------------------------
@@ -300,8 +314,8 @@ def test_saved_figures_are_200_dpi(tmp_path):
         save_figure(landscape_figure(quadratic()), tmp_path / "x.png", dpi=0)
 
 
-def test_grid_figure_mappings_are_read_for_drawn_panels_only():
-    """`mappings` may leave out the cells of empty panels (None), as before the figure was split into helpers."""
+def test_grid_figure_mapping_grid_is_read_for_drawn_panels_only():
+    """A `share_color` grid may leave out the cells of empty panels (None), as `mappings` could."""
     import numpy as np
 
     from landscape_gym.grid.landscape import evaluate
@@ -313,5 +327,32 @@ def test_grid_figure_mappings_are_read_for_drawn_panels_only():
     f = IllConditionedQuadratic(dim=3, k=1, eps=0.1)
     ls = evaluate(f, random_plane(f.center, seed=0), extent=1.0, resolution=5)
     mapping = ColorMapping.over([ls], "linear")
-    fig = landscape_grid_figure([[ls, None]], mappings=[[mapping]], marks=[[iter([(0.1, 0.2)]), ()]])
+    fig = landscape_grid_figure([[ls, None]], share_color=[[mapping]], marks=[[iter([(0.1, 0.2)]), ()]])
     assert len(fig.axes) >= 2 and np.isfinite(mapping.levels).all()
+
+
+def test_share_color_grid_draws_each_panel_with_its_mapping():
+    """A grid of ColorMapping: panels of one mapping share its levels, a None panel has its own scale."""
+    small, large = quadratic(scale=1.0), quadratic(scale=100.0)
+    both = ColorMapping.over([small, large], "linear")
+    fig = landscape_grid_figure([[small, large, small]], share_color=[[both, both, None]])
+    l0, l1, l2 = contour_levels(fig)
+    np.testing.assert_array_equal(l0, both.levels)
+    np.testing.assert_array_equal(l1, both.levels)
+    assert l2[-1] == pytest.approx(5.0)  # its own range
+    logged = ColorMapping.over([large], "log")
+    (only,) = contour_levels(landscape_grid_figure([[large]], share_color=[[logged]]))
+    np.testing.assert_array_equal(only, logged.levels)  # the mapping's scale, whatever `scale` says
+
+
+@pytest.mark.parametrize(("share_color", "match"), [
+    ([[None], [None]], "one row per row of `landscapes`"),
+    ([[None, None, None]], "row 0 should hold one entry per panel"),
+    ([[None]], r"no entry for panel \(0, 1\)"),
+    ([["row", None]], "a grid of ColorMapping"),
+    ([None], "row 0"),
+    (None, r"one of \[False, True, 'row', 'column'\] or a grid of ColorMapping"),
+])
+def test_bad_share_color_grids_name_the_argument(share_color, match):
+    with pytest.raises(ValueError, match=match):
+        landscape_grid_figure([[quadratic(), quadratic()]], share_color=share_color)

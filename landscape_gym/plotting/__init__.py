@@ -6,10 +6,13 @@ Modules:
   where bright is better, the center and best-point markers and their legend, colour-bar labels with the
   quantity and its sense, axis offsets folded into labels).
 - :mod:`~landscape_gym.plotting.scales`: values to colours, linear, log (of the gap to the best value) or
-  symlog, over one slice or shared by many (:class:`ColorMapping`).
+  symlog, over one slice or shared by many (:class:`ColorMapping`, the one colour-scale type).
+- :mod:`~landscape_gym.plotting.color_scale`: colour limits, the ``(lo, hi)`` mappings are built with; a run's
+  limits over time (:class:`RunColorLimits`, ``color_limits=`` of the training hooks).
 - :mod:`~landscape_gym.plotting.contour`: :func:`draw_contour`, :func:`landscape_figure` (contour + 3D
   surface), :func:`slice_figure` (a run's slice; the contours alone for TensorBoard),
-  :func:`landscape_grid_figure` (Fig. 2, 5–10, 20–22 style grids, ``share_color=``).
+  :func:`landscape_grid_figure` (Fig. 2, 5–10, 20–22 style grids; ``share_color=`` shares colours by row, by
+  column, over every panel, or per panel as a grid of :class:`ColorMapping`).
 - :mod:`~landscape_gym.plotting.hessian`: :func:`draw_hessian` / :func:`hessian_figure` (symlog heatmaps).
 - :mod:`~landscape_gym.plotting.curves`: :func:`kappa_curve_figure`, :func:`curve_figure`, :func:`band_figure`.
 - :mod:`~landscape_gym.plotting.export`: :func:`save_figure` (PNG, atomically), :func:`figure_to_array`
@@ -17,10 +20,14 @@ Modules:
 
 Figures are built with ``matplotlib.figure.Figure`` on the Agg canvas, never pyplot, so they work headless, in
 worker threads and inside training callbacks.
+
+``ColorScale``, the earlier name of :class:`RunColorLimits`, is a deprecated alias (since 0.3, goes in 0.4).
 """
 
 from __future__ import annotations
 
+from landscape_gym.common.deprecation import renamed_attributes
+from landscape_gym.plotting.color_scale import RunColorLimits
 from landscape_gym.plotting.contour import (
     SHARE_COLOR,
     draw_contour,
@@ -54,6 +61,7 @@ __all__ = [
     "SHARE_COLOR",
     "Band",
     "ColorMapping",
+    "RunColorLimits",
     "band_figure",
     "center_label",
     "choose_scale",
@@ -79,3 +87,7 @@ __all__ = [
     "styled",
     "value_label",
 ]
+
+
+__getattr__ = renamed_attributes(
+    __name__, {"ColorScale": (RunColorLimits, "landscape_gym.plotting.RunColorLimits (the same class)")}, since="0.3")

@@ -1,17 +1,19 @@
-"""One colour scale over many slices, so that images of a run show change rather than each slice's own range.
+"""The colour limits of many slices, so that images of a run show change rather than each slice's own range.
 
-Holds:
+How values become colours (the scale, its norm and levels) is :class:`~landscape_gym.plotting.scales.ColorMapping`;
+this module gives the ``(lo, hi)`` limits that mappings are built with. Holds:
 
-- :class:`ColorScale`: fed slice by slice, it gives the ``(lo, hi)`` to draw each with: ``"first"`` (the first
-  slice's range kept), ``"running"`` (the union of the ranges so far), a fixed pair, or ``None`` (each slice
-  its own range, no limits).
+- :class:`RunColorLimits`: a run's colour limits over time, fed slice by slice: it gives the ``(lo, hi)`` to draw
+  each with: ``"first"`` (the first slice's range kept), ``"running"`` (the union of the ranges so far), a fixed
+  pair, or ``None`` (each slice its own range, no limits). ``ColorScale``, its earlier name, is a deprecated
+  alias (since 0.3, goes in 0.4).
 - :data:`COLOR_LIMIT_MODES`: the named modes (``"first"``, ``"running"``).
 - :func:`value_range`: (min, max) of the finite values of one or many slices (the shared scale of an
   animation or a side-by-side report).
 - :func:`check_color_limits`: the check of a ``(lo, hi)`` pair.
 - :class:`ColorLimits`: a ``(lo, hi)`` pair that also carries a symlog scale's linear range, so that every slice
   drawn with it gets the same mapping (an animation's frames).
-- :data:`DEFAULT_COLOR_LIMITS`: the mode of a run's colour scale by default (``"running"``).
+- :data:`DEFAULT_COLOR_LIMITS`: the mode of a run's colour limits by default (``"running"``).
 
 The figures of :mod:`landscape_gym.plotting` take the limits as ``color_limits=(lo, hi)``.
 """
@@ -23,16 +25,17 @@ from typing import Any
 
 import numpy as np
 
+from landscape_gym.common.deprecation import renamed_attributes
 from landscape_gym.common.validation import check_choice, check_number
 from landscape_gym.grid.landscape import Landscape
 
-__all__ = ["COLOR_LIMIT_MODES", "DEFAULT_COLOR_LIMITS", "ColorLimits", "ColorScale", "check_color_limits",
+__all__ = ["COLOR_LIMIT_MODES", "DEFAULT_COLOR_LIMITS", "ColorLimits", "RunColorLimits", "check_color_limits",
            "value_range"]
 
 COLOR_LIMIT_MODES: tuple[str, ...] = ("first", "running")
-"""The colour-scale modes of :class:`ColorScale` besides a fixed ``(lo, hi)`` pair and ``None``."""
+"""The modes of :class:`RunColorLimits` besides a fixed ``(lo, hi)`` pair and ``None``."""
 DEFAULT_COLOR_LIMITS = "running"
-"""The colour scale of a run's images by default. ``"running"`` is the one mode that is shared, never clips and
+"""The colour limits of a run's images by default. ``"running"`` is the one mode that is shared, never clips and
 needs nothing in advance: every image is drawn on the union of the ranges so far, so a colour means one value in
 every image, and the first slices, drawn on their own range, are not flat (with ``"first"`` the later slices of a
 run whose return grows clip at the first's maximum; with ``None`` no two images share their colours)."""
@@ -104,8 +107,9 @@ def value_range(landscapes: Landscape | Sequence[Landscape]) -> tuple[float, flo
     return lo, hi
 
 
-class ColorScale:
-    """One colour scale for the slices of a run, fed slice by slice.
+class RunColorLimits:
+    """A run's colour limits over time: fed slice by slice, :meth:`update` gives the ``(lo, hi)`` to draw each
+    slice with, so that the slices of a run share their colours.
 
     Args:
         mode: ``None`` (each slice on its own scale: :meth:`update` returns None), ``"first"`` (the range of
@@ -114,15 +118,17 @@ class ColorScale:
 
     A value outside the limits is drawn in the colour of the nearest limit. With ``"running"`` two successive
     slices get the same limits whenever the later one's values lie within the range so far; otherwise the scale
-    widens to take them in (an image already written keeps its limits). The SB3 callback's default is
-    ``"running"`` (:data:`DEFAULT_COLOR_LIMITS`, why there).
+    widens to take them in (an image already written keeps its limits). ``color_limits=`` of the TensorBoard
+    writer, the SB3 callback and the CMA-ES hook is its ``mode``; the writer and the callback also take an
+    instance, to share one run's limits. The SB3 callback's default is ``"running"`` (:data:`DEFAULT_COLOR_LIMITS`,
+    why there). ``ColorScale`` is the deprecated alias of this class (since 0.3, goes in 0.4).
 
     Example:
         >>> from landscape_gym.grid.landscape import Landscape
         >>> from landscape_gym.grid.planes import plane_from_directions
         >>> plane = plane_from_directions(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
         >>> def flat(v): return Landscape(np.full((3, 3), v), np.linspace(-1, 1, 3), np.linspace(-1, 1, 3), plane)
-        >>> first, running = ColorScale("first"), ColorScale("running")
+        >>> first, running = RunColorLimits("first"), RunColorLimits("running")
         >>> [first.update(flat(v)) for v in (0.0, 4.0)], [running.update(flat(v)) for v in (0.0, 4.0)]
         ([(-0.5, 0.5), (-0.5, 0.5)], [(-0.5, 0.5), (-0.5, 4.5)])
     """
@@ -147,3 +153,7 @@ class ColorScale:
             elif self.mode == "running":
                 self.limits = (min(self.limits[0], rng[0]), max(self.limits[1], rng[1]))
         return self.limits
+
+
+__getattr__ = renamed_attributes(
+    __name__, {"ColorScale": (RunColorLimits, "landscape_gym.plotting.RunColorLimits (the same class)")}, since="0.3")

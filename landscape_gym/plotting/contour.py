@@ -8,8 +8,9 @@ Holds:
 - :func:`landscape_figure`: contour (left) and 3D surface (right) of one slice, with a marker legend.
 - :func:`slice_figure`: one slice of a run: :func:`landscape_figure`, or the contours alone (what TensorBoard's
   image card, about 330 px wide, shows legibly; the TensorBoard writer draws its images so).
-- :func:`landscape_grid_figure`: rows x columns of panels (Fig. 2, 5–10, 20–22 style), optionally sharing one
-  colour scale (``share_color=``), with an optional bottom row of Hessian heatmaps and one marker legend.
+- :func:`landscape_grid_figure`: rows x columns of panels (Fig. 2, 5–10, 20–22 style), optionally sharing
+  colours (``share_color=``: by row, by column, over every panel, or a :class:`ColorMapping` per panel), with an
+  optional bottom row of Hessian heatmaps and one marker legend.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from matplotlib.ticker import MaxNLocator
 from landscape_gym.common.deprecation import warn_deprecated
 from landscape_gym.common.validation import check_bool, check_choice, check_int, check_number, check_pair
 from landscape_gym.grid.landscape import Landscape, check_landscape
+from landscape_gym.plotting import style
 from landscape_gym.plotting.hessian import draw_hessian
 from landscape_gym.plotting.scales import SCALES, ColorMapping
 from landscape_gym.plotting.style import (
@@ -48,7 +50,8 @@ from landscape_gym.plotting.style import (
 __all__ = ["SHARE_COLOR", "draw_contour", "landscape_figure", "landscape_grid_figure", "slice_figure"]
 
 SHARE_COLOR: tuple[Any, ...] = (False, True, "row", "column")
-"""``share_color`` of :func:`landscape_grid_figure`: none, every panel, per row, per column."""
+"""The named ways of ``share_color`` of :func:`landscape_grid_figure`: none, every panel, per row, per column
+(besides a grid of :class:`ColorMapping`, one per panel)."""
 
 ALPHA_LABEL = r"$\alpha$ (along $\mathbf{u}$)"
 BETA_LABEL = r"$\beta$ (along $\mathbf{v}$)"
@@ -56,7 +59,8 @@ BETA_LABEL = r"$\beta$ (along $\mathbf{v}$)"
 
 def _scale_of(scale: str, log: bool | None) -> str:
     if log is not None:  # the 0.1 spelling, deprecated: log=True is scale="log"
-        warn_deprecated("`log=` of the contour figures", '`scale="log"` (or "linear", "symlog", "auto")')
+        warn_deprecated("`log=` of the contour figures", '`scale="log"` (or "linear", "symlog", "auto")',
+                        skip_files=(__file__, style.__file__))
         return "log" if log else scale
     return check_choice(scale, "scale", SCALES)
 
@@ -118,8 +122,8 @@ def landscape_figure(landscape: Landscape, title: str | None = None, *, scale: s
 
     ``color_limits=(lo, hi)`` fixes the colour scale of both panels and the height axis of the surface (widened
     to the slice's own range when a value lies outside), so figures of different slices with the same limits
-    can be compared colour for colour (:class:`~landscape_gym.plotting.color_scale.ColorScale` gives such limits for a
-    run). Default: the slice's own range. The surface's height is in the colour scale's units (log10 of the
+    can be compared colour for colour (:class:`~landscape_gym.plotting.color_scale.RunColorLimits` gives such limits
+    for a run). Default: the slice's own range. The surface's height is in the colour scale's units (log10 of the
     gap with ``scale="log"``).
     """
     check_landscape(landscape)
@@ -210,6 +214,39 @@ def _share_groups(landscapes: Sequence[Sequence[Landscape | None]], share: Any) 
     return keys
 
 
+_SHARE_COLOR_TEXT = (f"one of {list(SHARE_COLOR)} or a grid of ColorMapping, one per panel (rows x columns of "
+                     "`landscapes`; None: the panel's own scale)")
+
+
+def _is_grid(value: Any) -> bool:
+    return not isinstance(value, str) and isinstance(value, Sequence | np.ndarray)
+
+
+def _mapping_grid(landscapes: Sequence[Sequence[Landscape | None]], share_color: Any
+                  ) -> dict[tuple[int, int], ColorMapping | None]:
+    """``share_color`` given as a grid: each drawn panel's entry (those of empty panels are not read and may be
+    left out)."""
+    cols = max(len(r) for r in landscapes)
+    if len(share_color) != len(landscapes):
+        raise ValueError(f"`share_color` as a grid should have one row per row of `landscapes` ({len(landscapes)}). "
+                         f"Received {len(share_color)} rows")
+    out: dict[tuple[int, int], ColorMapping | None] = {}
+    for i, row in enumerate(landscapes):
+        entries = share_color[i]
+        if not _is_grid(entries) or len(entries) > cols:
+            raise ValueError(f"`share_color` row {i} should hold one entry per panel ({cols} columns). "
+                             f"Received {entries!r}")
+        for j, ls in enumerate(row):
+            if ls is not None and j >= len(entries):
+                raise ValueError(f"`share_color` has no entry for panel ({i}, {j}): give a ColorMapping or None")
+            given = entries[j] if ls is not None else None
+            if given is not None and not isinstance(given, ColorMapping):
+                raise ValueError(f"`share_color` should be {_SHARE_COLOR_TEXT}. Received {type(given).__name__} "
+                                 f"for panel ({i}, {j})")
+            out[i, j] = given
+    return out
+
+
 def _legend(fig: Figure, panels: list[Landscape], center: str | None, other: bool) -> None:
     """One marker legend under the grid: the center's name (every name when the panels' centers differ)."""
     names = list(dict.fromkeys(center_label(ls, center) for ls in panels))
@@ -217,11 +254,26 @@ def _legend(fig: Figure, panels: list[Landscape], center: str | None, other: boo
     fig.legend(handles=marker_handles(name, other=other), loc="lower center", ncol=3, frameon=False)
 
 
+def _share_color(share_color: Any, mappings: Any) -> Any:
+    """``share_color``, or the grid of the deprecated ``mappings`` (refused together with a ``share_color``)."""
+    if mappings is None:
+        return share_color
+    if share_color is not False:
+        raise ValueError("landscape_grid_figure() got `mappings` (deprecated: `share_color` as a grid of ColorMapping) "
+                         "and `share_color`: give `share_color` only")
+    warn_deprecated("`mappings=` of landscape_grid_figure()", "`share_color=` (a grid of ColorMapping, one per panel)",
+                    since="0.3", skip_files=(__file__, style.__file__))
+    return mappings
+
+
 def _panel_mappings(landscapes: Sequence[Sequence[Landscape | None]], share_color: Any, scales: Sequence[str],
-                    levels: int, mappings: Sequence[Sequence[ColorMapping | None]] | None
-                    ) -> dict[tuple[int, int], ColorMapping | None]:
-    """Each panel's colour mapping: the one given in ``mappings``, else the one its ``share_color`` group shares
-    (built over the group's slices on the row's scale), else None (the panel's own)."""
+                    levels: int) -> dict[tuple[int, int], ColorMapping | None]:
+    """Each panel's colour mapping: its entry of ``share_color`` when that is a grid, else the one its
+    ``share_color`` group shares (built over the group's slices on the row's scale), else None (the panel's own)."""
+    if _is_grid(share_color):
+        return _mapping_grid(landscapes, share_color)
+    if share_color not in SHARE_COLOR:
+        raise ValueError(f"`share_color` should be {_SHARE_COLOR_TEXT}. Received {share_color!r}")
     keys = _share_groups(landscapes, share_color)
     groups: dict[Any, list[Landscape]] = {}
     for (i, j), key in keys.items():
@@ -229,11 +281,7 @@ def _panel_mappings(landscapes: Sequence[Sequence[Landscape | None]], share_colo
         if key is not None and member is not None:
             groups.setdefault((key, scales[i]), []).append(member)
     shared = {k: ColorMapping.over(v, k[1], levels=levels) for k, v in groups.items()}
-    out: dict[tuple[int, int], ColorMapping | None] = {}
-    for (i, j), key in keys.items():
-        given = mappings[i][j] if mappings is not None and landscapes[i][j] is not None else None
-        out[i, j] = given if given is not None or key is None else shared.get((key, scales[i]))
-    return out
+    return {(i, j): None if key is None else shared.get((key, scales[i])) for (i, j), key in keys.items()}
 
 
 def _hessian_row(fig: Figure, hessians: Sequence[np.ndarray | None], hessian_titles: Sequence[str] | None,
@@ -254,7 +302,8 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
                           hessians: Sequence[np.ndarray | None] | None = None,
                           hessian_titles: Sequence[str] | None = None, title: str | None = None,
                           scale: str | Sequence[str] = "linear", log: bool | None = None, panel: float = 2.7,
-                          share_color: Any = False, center: str | None = None, levels: int = 20,
+                          share_color: bool | str | Sequence[Sequence[ColorMapping | None]] = False,
+                          center: str | None = None, levels: int = 20,
                           mappings: Sequence[Sequence[ColorMapping | None]] | None = None,
                           marks: Sequence[Sequence[Sequence[Sequence[float]]]] | None = None) -> Figure:
     """A grid of contour panels; ``hessians`` adds a bottom row of symlog heatmaps, one per column.
@@ -266,20 +315,21 @@ def landscape_grid_figure(landscapes: Sequence[Sequence[Landscape | None]], *,
         scale: one scale for all panels or one per row (see :func:`draw_contour`).
         share_color: ``True`` (one colour scale over every panel), ``"row"``, ``"column"`` or ``False`` (each
             panel its own): panels that share a scale compare colour for colour. Shared panels must have one sense.
-        mappings: per panel, a :class:`ColorMapping` to draw it with (None: as ``share_color`` says), so that
-            panels of different figures share colours (build one mapping over the slices of both).
+            Or a grid of :class:`ColorMapping`, one per panel (rows x columns of ``landscapes``; None: the panel's
+            own scale; an empty panel's entry may be left out), so that panels of different figures or chosen
+            groups of panels share colours (build one mapping over the slices of a group).
+        mappings: deprecated (since 0.3, goes in 0.4): ``share_color`` as a grid of :class:`ColorMapping`.
         marks: per panel, points ``(α, β, ...)`` of other local optima, drawn as small white dots.
         center: what the centers are (default: each slice's ``metadata["center"]``); one marker legend is drawn
             under the grid.
     """
-    if share_color not in SHARE_COLOR:
-        raise ValueError(f"`share_color` should be one of {list(SHARE_COLOR)}. Received {share_color!r}")
+    share_color = _share_color(share_color, mappings)
     rows, cols = len(landscapes), max(len(r) for r in landscapes)
     scales = [scale] * rows if isinstance(scale, str) else list(scale)
     if len(scales) != rows:
         raise ValueError(f"`scale` should be one scale or one per row ({rows}). Received {scale!r}")
     scales = [_scale_of(s, log) for s in scales]
-    panel_mappings = _panel_mappings(landscapes, share_color, scales, levels, mappings)
+    panel_mappings = _panel_mappings(landscapes, share_color, scales, levels)
     extra = 1 if hessians is not None else 0
     # At least 6.5 in wide: the title and the marker legend of one- or two-column grids fit.
     fig = new_figure(max(panel * cols + 0.9, 6.5), panel * (rows + extra) + 1.1)

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from landscape_gym.common.atomic_files import atomic_write_bytes
 from landscape_gym.common.validation import check_int, check_number, check_path
 from landscape_gym.grid.landscape import Landscape
-from landscape_gym.plotting.color_scale import check_color_limits
+from landscape_gym.plotting.color_scale import check_color_limits, value_range
 from landscape_gym.plotting.style import SAVE_DPI, cmap_name
 
 __all__ = ["figure_to_array", "mesh_data", "save_figure"]
@@ -59,10 +59,11 @@ def mesh_data(landscape: Landscape, z_scale: float | None = None,
 
     Heights are the values rescaled so that the surface is about as tall as the grid is wide
     (``z_scale`` overrides); NaN points are drawn at the worst finite height. ``color_limits=(lo, hi)`` maps
-    colours over that range (clipped) instead of the slice's own. ``height_limits=(lo, hi)`` fixes the height
-    scale: ``lo`` is height 0 and ``hi`` the grid's width (or ``z_scale`` per unit of value), whatever the slice's
-    own range, so meshes drawn with the same limits and scale compare height for height (values outside go below
-    0 or above). This
+    colours over that range (clipped) instead of the slice's own
+    (:func:`~landscape_gym.plotting.color_scale.value_range`, as the contour figures').
+    ``height_limits=(lo, hi)`` fixes the height scale: ``lo`` is height 0 and ``hi`` the grid's width (or
+    ``z_scale`` per unit of value), whatever the slice's own range, so meshes drawn with the same limits and scale
+    compare height for height (values outside go below 0 or above). This
     is the layout of TensorBoard's mesh plugin (``SummaryWriter.add_mesh``).
 
     Example:
@@ -100,7 +101,7 @@ def mesh_data(landscape: Landscape, z_scale: float | None = None,
     idx = np.arange(n * m).reshape(n, m)
     tl, tr, bl, br = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
     faces = np.concatenate([np.stack([tl, bl, tr], 1), np.stack([tr, bl, br], 1)], axis=0)
-    lo, hi = color_limits if color_limits is not None else (z.min(), z.max() if z.max() > z.min() else z.min() + 1)
+    lo, hi = color_limits if color_limits is not None else (value_range(landscape) or (0.0, 1.0))
     colors = colormaps[cmap_name(landscape.sense)](Normalize(lo, hi, clip=True)(z.ravel()))[:, :3] * 255
     return {"vertices": verts[None].astype(np.float32), "faces": faces[None].astype(np.int32),
             "colors": colors[None].astype(np.uint8)}

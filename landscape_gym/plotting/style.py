@@ -245,7 +245,8 @@ def extent_text(alpha: np.ndarray, beta: np.ndarray) -> str:
 
 def colorbar_ticks(cb: Any, scale: str, nbins: int = 5) -> None:
     """A few round ticks on a colour bar (a contour set's bar would tick every level): linear steps, decades on
-    a log scale, zero and a few decades each side on a symlog scale."""
+    a log scale, zero and a few decades each side on a symlog scale (±linthresh left out when the bar spans three
+    decades or more, where it would crowd zero's label)."""
     if scale == "log":
         cb.locator = LogLocator(numticks=nbins + 1)
     elif scale == "symlog":
@@ -253,8 +254,10 @@ def colorbar_ticks(cb: Any, scale: str, nbins: int = 5) -> None:
         top = max(abs(norm.vmin), abs(norm.vmax))
         lt = float(norm.linthresh)
         decades = max(int(np.ceil(np.log10(top / lt))), 0)
-        step = max(1, int(np.ceil(decades / max(nbins // 2, 1))))
-        mags = [lt * 10.0 ** k for k in range(0, decades + 1, step)]
+        sides = 2 if norm.vmin < 0 < norm.vmax else 1  # a one-signed bar spends every tick on one side
+        step = max(1, int(np.ceil(decades / max(nbins // sides, 1))))
+        # With three decades or more the linear range is a thin band of the bar: ±linthresh would sit on 0's label.
+        mags = [lt * 10.0 ** k for k in range(step if decades >= 3 else 0, decades + 1, step)]
         ticks = sorted({0.0, *mags, *(-m for m in mags)})
         cb.set_ticks([t for t in ticks if norm.vmin <= t <= norm.vmax])
         return
