@@ -101,7 +101,8 @@ TAG_DESCRIPTIONS: dict[str, str] = {
     "best_value": "Best objective on the slice grid (highest return, or lowest cost).",
     "best_offset_a": "Plane coordinate a of the best grid point (0 when the center is best).",
     "best_offset_b": "Plane coordinate b of the best grid point (0 when the center is best).",
-    "local_optima": "Number of local optima on the slice grid (1 for a single basin; many means a rugged landscape).",
+    "local_optima": "Number of local optima on the slice grid, its border left out (1 for a single basin; many means a "
+                    "rugged landscape).",
     **HEALTH_DESCRIPTIONS,
     "hessian_eigenvalue_u": "Hessian eigenvalue along the slice's u (the largest |curvature| found by Lanczos).",
     "hessian_eigenvalue_v": "Hessian eigenvalue along the slice's v (the other end of the spectrum).",

@@ -135,13 +135,13 @@ def report(res: dict[str, Any]) -> None:
                                                                     for r in rows))
     tm = res["trajectory_multimodality"]
     print(f"trajectory slices without termination ({len(tm['seeds'])} seeds, extents {tm['extents']}): " + "; ".join(
-        f"{key}: grid {[r['grid_optima'] for r in rows]} separate {[r['separate_optima'] for r in rows]}"
+        f"{key}: grid {[r['grid_optima'] for r in rows]} refined besides the center {[r['other_optima'] for r in rows]}"
         for key, rows in tm.items() if key.startswith(("cost_T", "reward_T"))))
     tt = res["trajectory_termination"]
     print(f"trajectory slices: cost {tt['cost']}, reward {tt['reward']}, reward+termination {tt['reward_termination']}")
     for r in tt["cost_termination"]:
         print(f"  cost+termination bonus {r['bonus']:g}: {r}")
-    print(f"  bonus without separate optima {_fmt(tt['bonus_no_separate_optima'])}, "
+    print(f"  bonus without optima besides the center {_fmt(tt['bonus_no_other_optima'])}, "
           f"all rays rise {_fmt(tt['bonus_all_rays_rise'])}")
     rf = res["reward_flatness"]
     for key in [k for k in rf if k.startswith(("cost_T", "reward_T"))]:

@@ -78,11 +78,57 @@ def test_local_optima_counts():
     from landscape_gym.grid.planes import plane_from_directions
 
     plane = plane_from_directions(np.zeros(2), [1.0, 0.0], [0.0, 1.0])
-    ls = evaluate(f, plane, extent=2.0, resolution=81)
-    # Rastrigin in 2D on [-2, 2]^2 has its local minima at the integer lattice points: 5 x 5 = 25
-    assert count_local_optima(ls) == 25
+    # Rastrigin's local minima lie next to the integer lattice points (one per cell): on [-2.5, 2.5]^2 the 5 x 5
+    # of them are inside the grid; on [-2, 2]^2 those of the outer ring lie on the border, which never counts.
+    assert count_local_optima(evaluate(f, plane, extent=2.5, resolution=101)) == 25
+    assert count_local_optima(evaluate(f, plane, extent=2.0, resolution=81)) == 9
     assert count_local_optima(evaluate(IllConditionedQuadratic(2, k=2), plane, 1.0, 11)) == 1
-    assert local_optima(np.array([[1.0, 0.0, 1.0]]), "max").sum() == 2
+    assert local_optima(np.array([[1.0, 0.0, 1.0]]), "max").sum() == 0  # a one-row grid is all border
+
+
+def test_local_optima_rule_border_nan_and_curves():
+    bowl = np.add.outer(np.linspace(-1, 1, 5) ** 2, np.linspace(-1, 1, 5) ** 2)
+    bowl[0, 0] = -1.0  # a corner lower than its neighbours: on the border, not an optimum
+    assert local_optima(bowl).nonzero() == (np.array([2]), np.array([2]))
+    assert local_optima(-bowl, "max").sum() == 1
+    holed = bowl.copy()
+    holed[2, 3] = np.nan  # a NaN neighbour does not count against the center; a NaN point is never an optimum
+    assert local_optima(holed).nonzero() == (np.array([2]), np.array([2]))
+    assert local_optima(np.array([3.0, 1.0, 2.0, 0.5, 4.0])).nonzero()[0].tolist() == [1, 3]
+    assert local_optima(np.array([0.0, 1.0, 2.0])).sum() == 0  # a monotone curve has none
+    assert local_optima(np.array([2.0, 1.0, 1.0, 2.0])).sum() == 0  # a flat bottom is not strictly better
+
+
+def test_refined_optima_keeps_real_minima_where_they_are():
+    from scipy.optimize import brentq
+
+    from landscape_gym.analysis import other_optima, refined_optima
+    from landscape_gym.grid.planes import plane_from_directions
+
+    f = Rastrigin(2)
+    plane = plane_from_directions(np.zeros(2), [1.0, 0.0], [0.0, 1.0])
+    found = refined_optima(f, evaluate(f, plane, extent=2.5, resolution=101))
+    assert len(found) == 25 and found[0] == (0.0, 0.0, 0.0)  # best first
+    # Along one axis the minimum next to 1 solves d/dx [x² + 10 (1 − cos 2πx)] = 2x + 20π sin 2πx = 0.
+    x1 = brentq(lambda x: 2 * x + 20 * np.pi * np.sin(2 * np.pi * x), 0.9, 1.1)
+    a, b, value = next(m for m in found if m[0] > 0.5 and abs(m[1]) < 0.5)
+    assert a == pytest.approx(x1, abs=1e-3) and abs(b) < 1e-3
+    assert value == pytest.approx(x1**2 + 10 * (1 - np.cos(2 * np.pi * x1)), abs=1e-5)
+    assert len(other_optima(found, evaluate(f, plane, extent=2.5, resolution=101))) == 24
+
+
+def test_refined_optima_drops_the_grid_optima_of_a_narrow_valley():
+    from landscape_gym.analysis import refined_optima
+    from landscape_gym.grid.planes import plane_from_directions
+
+    # x0² + 1e-4·x1² seen on a plane turned by 0.3 rad: a thin valley across the grid's rows. The grid finds
+    # several points below their 8 neighbours along the valley floor; only the center is an optimum.
+    f = IllConditionedQuadratic(dim=2, k=1, eps=1e-4)
+    t = 0.3
+    plane = plane_from_directions(np.zeros(2), [np.cos(t), np.sin(t)], [-np.sin(t), np.cos(t)])
+    ls = evaluate(f, plane, 1.0, 21)
+    assert count_local_optima(ls) > 1
+    assert refined_optima(f, ls) == [(0.0, 0.0, 0.0)]
 
 
 def test_hessian_refuses_black_box_objectives():

@@ -193,7 +193,7 @@ ROWS: list[Row] = [
      "`plane`"),
     ("fit_quadratic of an array", lambda: analysis.fit_quadratic(np.zeros((3, 3))), TypeError, "`landscape`"),
     ("count_local_optima of None", lambda: analysis.count_local_optima(None), TypeError, "`landscape`"),
-    ("local_optima 1-D", lambda: analysis.local_optima(np.zeros(3)), ValueError, "`values`"),
+    ("local_optima 3-D", lambda: analysis.local_optima(np.zeros((2, 2, 2))), ValueError, "`values` should be a 1D"),
     ("local_optima sense", lambda: analysis.local_optima(np.zeros((3, 3)), sense="maximize"), ValueError, "`sense`"),
     # -- objectives --------------------------------------------------------------------------------------------
     *[(f"IllConditionedQuadratic dim {d!r}", lambda d=d: IllConditionedQuadratic(dim=d), ValueError, "`dim`")

@@ -7,14 +7,6 @@ from landscape_gym.objectives.pendulum import PendulumPolicy
 from landscape_gym.studies import scans
 
 
-def test_interior_optima_ignores_the_grid_border():
-    bowl = np.add.outer(np.linspace(-1, 1, 5) ** 2, np.linspace(-1, 1, 5) ** 2)
-    bowl[0, 0] = -1.0  # a corner lower than its neighbours: a border point, not an interior optimum
-    assert scans.interior_optima(bowl).nonzero() == (np.array([2]), np.array([2]))
-    assert scans.interior_optima(-bowl, "max").sum() == 1
-    assert scans.interior_optima(np.array([0.0, 1.0, 2.0])).sum() == 0  # a monotone curve has none
-
-
 def test_threshold_and_transitions_find_a_known_boundary():
     assert scans.threshold(lambda x: x >= 3.0, 1.0, 10.0, steps=30) == pytest.approx(3.0, rel=1e-6)
     assert scans.threshold(lambda x: x >= 3.0, 1.0, 10.0, log=False, steps=30) == pytest.approx(3.0, abs=1e-6)
@@ -81,16 +73,16 @@ def test_policy_termination_scan_cheap_actions_terminate_and_a_bonus_undoes_it()
 def test_trajectory_multimodality_scan_short_horizon_has_one_optimum():
     # T = 10 is dominated by the w·τ² term (a near-isotropic bowl): the center is the only optimum.
     res = scans.trajectory_multimodality_scan((10,), (2.0,), seeds=(0, 1), resolution=11)
-    assert res["cost_T10"] == [{"extent": 2.0, "grid_optima": 2, "separate_optima": 0}]
-    assert res["reward_T10"][0]["separate_optima"] == 0
+    assert res["cost_T10"] == [{"extent": 2.0, "grid_optima": 2, "other_optima": 0}]
+    assert res["reward_T10"][0]["other_optima"] == 0
 
 
 def test_trajectory_termination_scan_bonus_removes_the_termination_optima():
     res = scans.trajectory_termination_scan((0.0, 30.0), resolution=15, n_rays=16)
-    assert res["cost"]["separate_optima"] == 0 and res["cost"]["rays_rising"] == 1.0
+    assert res["cost"]["other_optima"] == 0 and res["cost"]["rays_rising"] == 1.0
     no_bonus, big_bonus = res["cost_termination"]
     assert no_bonus["rays_rising"] < 1.0
-    assert big_bonus["separate_optima"] == 0 and big_bonus["rays_rising"] == 1.0
+    assert big_bonus["other_optima"] == 0 and big_bonus["rays_rising"] == 1.0
     assert res["bonus_all_rays_rise"] is not None and res["bonus_all_rays_rise"] <= 30.0
 
 
@@ -130,7 +122,6 @@ def test_cmaes_first_to_distance_reads_the_first_generation_below():
 @pytest.mark.parametrize("call,match", [
     (lambda: scans.threshold(lambda x: True, 2.0, 1.0), "`low` should be < `high`"),
     (lambda: scans.threshold(lambda x: True, 0.0, 1.0), "`low` should be a finite number > 0"),
-    (lambda: scans.interior_optima(np.zeros((2, 2, 2))), "`values` should be a 1D curve or a 2D grid"),
     (lambda: scans.kappa_scan((10,), steps_per_knot=0), "`steps_per_knot` should be an int >= 1"),
     (lambda: scans.kappa_2d_scan(n_planes=0), "`n_planes` should be an int >= 1"),
     (lambda: scans.cmaes_first_to_distance({}, 0.0), "`threshold_distance` should be a finite number > 0"),

@@ -144,3 +144,26 @@ def test_every_slice_names_its_center(study):
         centers[doc.stem] = json.loads(doc.read_text())["metadata"].get("center")
     assert centers and all(c in CENTER_LABELS for c in centers.values()), centers
     assert centers["fig21_bimodal_origin_d2"] == "origin" and centers["fig21_bimodal_mode_d2"] == "optimum"
+
+
+def test_every_marked_policy_minimum_is_a_local_minimum_of_eqs_1_to_3(study):
+    # Fig. 10's marks, refined between grid points, checked with the plain-Python loop of tests/test_pendulum.py:
+    # the cost (or minus the reward) is no lower a little to either side of each marked θ.
+    from tests.test_pendulum import reference_trajectory
+
+    _, summary = study
+    checked = 0
+    for entry in summary["figures"]["fig10_policy_term"]["objectives"]:
+        sign = 1.0 if entry["reward_mode"] == "cost" else -1.0
+
+        def cost(theta, entry=entry, sign=sign):
+            return sign * sum(reference_trajectory(entry["T"], reward_mode=entry["reward_mode"], w=entry["w"],
+                                                   termination=entry["termination"], bonus=entry["alive_bonus"],
+                                                   alpha0=a, gain=theta)
+                              for a in entry["initial_angles"]) / len(entry["initial_angles"])
+
+        assert 1 <= len(entry["local_optima"]) <= min(2, entry["n_local_optima"])  # the best of each regime
+        for theta in entry["local_optima"]:
+            assert cost(theta) <= min(cost(theta - 1e-4), cost(theta + 1e-4)) + 1e-9, (entry["label"], theta)
+            checked += 1
+    assert checked >= 10  # every panel marks at least one

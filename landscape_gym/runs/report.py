@@ -60,7 +60,7 @@ SCALAR_CHARTS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("return", "linear", ("charts/best_return", "rollout/ep_rew_mean", "eval/mean_reward")),
     ("value at the slice center and best on the slice", "linear", ("landscape/center_value", "landscape/best_value")),
     ("κ_2D of the slice (log scale)", "log", ("landscape/kappa_2d",)),
-    ("local optima on the slice", "linear", ("landscape/local_optima",)),
+    ("local optima inside the slice (its border left out)", "linear", ("landscape/local_optima",)),
     ("seconds per slice", "linear", ("landscape/eval_seconds",)),
 )
 """The charts of scalars over training: title, y axis type and the tags drawn in it (those a run has)."""

@@ -24,6 +24,7 @@ from landscape_gym.objectives.pendulum import PendulumPolicy
 from landscape_gym.plotting import new_figure, style_context
 from landscape_gym.plotting.style import fold_offset
 from landscape_gym.studies.pendulum_common import TERMINATION, TERMINATION_VARIANTS, Study, objective_settings
+from landscape_gym.studies.scans import peak_angles
 
 __all__ = ["FIG04_THETAS", "FIG04_WEIGHTS", "FIG10_THETAS", "FIG10_WEIGHTS", "OPTIMUM_INTERVAL", "POLICY_THETAS",
            "fig04_policy_weights", "fig06_policy_horizons", "fig10_policy_termination"]
@@ -71,29 +72,33 @@ class Curve:
         return [p for p in self.local if abs(p[0] - self.best[0]) > 2 * step]
 
 
-def _minima(x: np.ndarray, y: np.ndarray) -> list[tuple[float, float]]:
-    """Strict local minima of a smooth curve on its grid."""
-    idx = np.flatnonzero(local_optima(y[None, :], "min")[0])
-    return [(float(x[i]), float(y[i])) for i in idx]
+def _refined(p: PendulumPolicy, x: np.ndarray, i: int, scale: float) -> tuple[float, float]:
+    """The local minimum at grid point ``i`` of a curve of ``scale · p(θ)``, refined between its two neighbours
+    (:meth:`PendulumPolicy.global_optimum` on ``[x[i−1], x[i+1]]``): the curve's grid steps over the exact θ."""
+    theta, value = p.global_optimum(float(x[i - 1]), float(x[i + 1]), n=101)
+    return theta, scale * value
 
 
-def _basin_minima(x: np.ndarray, y: np.ndarray) -> list[tuple[float, float]]:
-    """The best point on each side of the curve's highest interior barrier (a maximum above both ends), where
-    it is not at the plotted edge; none when there is no such barrier.
+def _minima(p: PendulumPolicy, x: np.ndarray, y: np.ndarray, scale: float = 1.0) -> list[tuple[float, float]]:
+    """The local minima of the curve ``y = scale · p(x)`` (:func:`~landscape_gym.analysis.optima.local_optima`),
+    each refined by :func:`_refined`."""
+    return [_refined(p, x, int(i), scale) for i in np.flatnonzero(local_optima(y, "min"))]
 
-    On the termination curves of Fig. 10, jagged because each θ ends the episodes at whole steps, this is the
-    minimum that early termination creates beyond the barrier (and the balancing one before it), without the
-    jaggies.
+
+def _regime_minima(p: PendulumPolicy, x: np.ndarray, y: np.ndarray) -> tuple[list[tuple[float, float]], int]:
+    """Of the local minima of the curve ``y`` of ``p`` (rewards negated), by
+    :func:`~landscape_gym.analysis.optima.local_optima`, the best one where most episodes reach the termination
+    angle (|α| > :data:`TERMINATION` without termination: they terminate early, or would) and the best one of the
+    others (they balance), each refined by :func:`_refined`; and how many local minima the curve has.
+
+    On the termination curves of Fig. 10 the cost is a staircase in θ (each θ ends its episodes on a whole step),
+    with many narrow minima; these two are the regimes the figure is about.
     """
-    k = int(np.nanargmax(y[1:-1])) + 1
-    if not (y[k] > y[0] and y[k] > y[-1]):
-        return []
-    out = []
-    for lo, hi in ((0, k), (k + 1, len(y))):
-        i = lo + int(np.nanargmin(y[lo:hi]))
-        if 0 < i < len(y) - 1:
-            out.append((float(x[i]), float(y[i])))
-    return out
+    idx = np.flatnonzero(local_optima(y, "min"))
+    falls = np.mean(peak_angles(x[idx], p.horizon, p.initial_angles, p.params) > TERMINATION, axis=1) > 0.5
+    scale = 1.0 if p.sense == "min" else -1.0  # rewards negated: lower is better in every panel
+    best = [int(g[np.argmin(y[g])]) for g in (idx[~falls], idx[falls]) if g.size]
+    return [_refined(p, x, i, scale) for i in best], int(idx.size)
 
 
 def _free_corner(ax: Any, x: np.ndarray, y: np.ndarray) -> tuple[float, str]:
@@ -176,7 +181,7 @@ def _policy_optima(study: Study) -> dict[str, dict[str, Any]]:
             optima[label][str(w)] = {"theta": theta, "value": value}
             if reward_mode == "cost" and term is None:
                 vals = p(POLICY_THETAS[:, None])
-                local[str(w)] = [float(t) for t in POLICY_THETAS[local_optima(vals[None, :], "min")[0]]]
+                local[str(w)] = [t for t, _ in _minima(p, POLICY_THETAS, vals)]
     return optima
 
 
@@ -186,11 +191,13 @@ def fig04_policy_weights(study: Study) -> None:
     optima = _policy_optima(study)
     curves, local = [], {}
     for w in FIG04_WEIGHTS:
-        vals = PendulumPolicy(POLICY_HORIZON, w=w)(FIG04_THETAS[:, None])
+        p = PendulumPolicy(POLICY_HORIZON, w=w)
+        vals = p(FIG04_THETAS[:, None])
         best = optima["cost"][str(w)]
-        local[str(w)] = [t for t, _ in _minima(FIG04_THETAS, vals)]
+        minima = _minima(p, FIG04_THETAS, vals)
+        local[str(w)] = [t for t, _ in minima]
         curves.append(Curve(rf"$w$ = {w:g} ($\theta^*$ = {best['theta']:.3f})", FIG04_THETAS, vals,
-                            (best["theta"], best["value"]), _minima(FIG04_THETAS, vals)))
+                            (best["theta"], best["value"]), minima))
     p = PendulumPolicy(POLICY_HORIZON)
     study.record("fig04_policy_w", objective=objective_settings(p, w=list(FIG04_WEIGHTS)),
                  theta_range=[FIG04_THETAS[0], FIG04_THETAS[-1]], zoom=list(FIG04_ZOOM),
@@ -212,7 +219,7 @@ def fig06_policy_horizons(study: Study) -> None:
         p = PendulumPolicy(T)
         vals = p(POLICY_THETAS[:, None]) / T
         theta, value = p.global_optimum(*OPTIMUM_INTERVAL)
-        minima = _minima(POLICY_THETAS, vals)
+        minima = _minima(p, POLICY_THETAS, vals, 1.0 / T)
         record[str(T)] = {"theta": theta, "value": value, "value_per_step": value / T,
                           "local_optima": [t for t, _ in minima]}
         curves.append(Curve(rf"$T$ = {T} ($\theta^*$ = {theta:.3f})", POLICY_THETAS, vals, (theta, value / T),
@@ -241,10 +248,10 @@ def _termination_panel(w: float, variant: tuple[str, float | None, float, str], 
     else:
         theta, value = p.global_optimum(*OPTIMUM_INTERVAL)
     logy = reward_mode == "cost" and term is None
-    curve = Curve(label, FIG10_THETAS, vals, (theta, sign * value), _basin_minima(FIG10_THETAS, vals),
-                  annotate=True)
+    marked, n_minima = _regime_minima(p, FIG10_THETAS, vals)
+    curve = Curve(label, FIG10_THETAS, vals, (theta, sign * value), marked, annotate=True)
     entry = objective_settings(p, label=label, global_optimum={"theta": theta, "value": value},
-                               local_optima=[t for t, _ in curve.local])
+                               local_optima=[t for t, _ in curve.local], n_local_optima=n_minima)
     return (f"{label}, $w$ = {w:g}", [curve], logy, None), entry
 
 
@@ -261,7 +268,8 @@ def fig10_policy_termination(study: Study) -> None:
         str(e["w"]): e["global_optimum"] for e in entries if e["alive_bonus"]}
     study.record("fig10_policy_term", theta_range=[FIG10_THETAS[0], FIG10_THETAS[-1]], weights=list(FIG10_WEIGHTS),
                  optimum_interval=list(OPTIMUM_INTERVAL), termination_threshold=TERMINATION, objectives=entries,
-                 local_optima_rule="the best point on each side of the curve's highest interior barrier")
+                 local_optima_rule="of the curve's local minima (off the plotted edge, below both neighbours), the "
+                                   "best whose episodes mostly reach the termination angle and the best of the others")
     ylabels = ["mean episode cost" if v[0] == "cost" else "− mean episode reward" for v in TERMINATION_VARIANTS]
     study.figure("fig10_policy_term", _curve_figure(
         panels, ylabel=[f"{y} (lower is better)" for y in ylabels] * len(FIG10_WEIGHTS),

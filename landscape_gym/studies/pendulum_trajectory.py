@@ -23,6 +23,7 @@ from matplotlib.lines import Line2D
 
 from landscape_gym.analysis import condition_number, hessian, kappa_2d
 from landscape_gym.analysis.curvature import CurvatureWarning, top_eigenpairs
+from landscape_gym.analysis.optima import refined_optima
 from landscape_gym.grid.landscape import Landscape
 from landscape_gym.objectives.pendulum import PendulumTrajectory
 from landscape_gym.plotting import ColorMapping, kappa_curve_figure, landscape_figure, new_figure, style_context
@@ -32,7 +33,6 @@ from landscape_gym.studies.pendulum_common import (
     TERMINATION_VARIANTS,
     Study,
     objective_settings,
-    refined_optima,
     slice_grid_figure,
 )
 
@@ -124,7 +124,7 @@ def fig02_random_slices(study: Study) -> None:
     titles = [counts[0], [f"seed {s}, {c}" for s, c in zip(seeds, counts[1], strict=True)],
               [f"seed {s}, {c}" for s, c in zip(seeds, counts[2], strict=True)]]
     study.figure("fig02_random_slices", slice_grid_figure(
-        rows, mappings=[[ColorMapping.over([ls], "log") for ls in r] for r in rows], marks=marks, titles=titles,
+        rows, share_color=[[ColorMapping.over([ls], "log") for ls in r] for r in rows], marks=marks, titles=titles,
         row_labels=["$T$ = 100, zoomed", "$T$ = 100, wide", "$T$ = 200, wide"],
         col_labels=[rf"seed {d['seed']}: $\kappa_{{2D}}$ = {d['kappa_2d']:.3g}" for d in k2d],
         title=rf"Random slices of the torque cost (eq 3), $w$ = 1: $T$ = 100 ($\kappa$ = {k100:.3g}; "
@@ -176,7 +176,7 @@ def fig05_07_08_horizons(study: Study) -> None:
          "\ncolour scales shared with Fig. 7 (target angles) per T and row"),
         ("fig07_target_angle", ("target_angle", "cost"), "Target-angle (PD) actions, cost (eq 3), "
          "$k_p$ = 1, $k_d$ = −1", shared, "\ncolour scales shared with Fig. 5 (torques) per T and row"),
-        ("fig08_reward", ("torque", "reward"), "Torque actions, reward (eq 4)", None, ""),
+        ("fig08_reward", ("torque", "reward"), "Torque actions, reward (eq 4)", False, ""),
     ):
         rows, hs, titles, objectives = panels[modes]
         marks, counts = _optima([objectives] * len(rows), rows)
@@ -189,7 +189,7 @@ def fig05_07_08_horizons(study: Study) -> None:
                      objectives=[objective_settings(f) for f in objectives],
                      local_optima=_optima_record([[n + x for n in stems] for x in suffixes], marks))
         study.figure(name, slice_grid_figure(
-            rows, mappings=mappings, marks=marks, row_labels=labels, col_labels=cols,
+            rows, share_color=mappings, marks=marks, row_labels=labels, col_labels=cols,
             titles=[counts[0]] + [[f"{c}, {n}" for c, n in zip(cols, cr, strict=True)] for cr in counts[1:]],
             hessians=hs, hessian_titles=titles,
             title=f"{head}, $w$ = 1: random slices through the optimum ({', '.join(labels)}) and Hessians at the "
@@ -352,7 +352,7 @@ def fig09_trajectory_termination(study: Study) -> None:
     kinds = [("minimum", "minima") if v[0] == "cost" else ("maximum", "maxima") for v in TERMINATION_VARIANTS]
     counts = [[f"{len(m)} local {k[len(m) != 1]}" for m, k in zip(mr, kinds, strict=True)] for mr in marks]
     study.figure("fig09_termination", slice_grid_figure(
-        rows, mappings=mappings, marks=marks, row_labels=["zoomed", "wide"], col_labels=labels,
+        rows, share_color=mappings, marks=marks, row_labels=["zoomed", "wide"], col_labels=labels,
         titles=[counts[0], [f"{lb}\n{c}" for lb, c in zip(labels, counts[1], strict=True)]],
         title=rf"Early termination ($|\alpha| > {TERMINATION:g}$) in trajectory optimization, torque actions, "
               rf"$T$ = {FIG09_HORIZON}, $w$ = 1"))

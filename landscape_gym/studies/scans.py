@@ -4,8 +4,10 @@ Each scan is a plain function, objective settings in and a JSON-ready dict of nu
 :func:`kappa_scan` (§4–§6), :func:`policy_false_optimum_scan` (§3.2, Fig. 4, 6), :func:`policy_termination_scan`
 (§7, Fig. 10), :func:`trajectory_multimodality_scan` (Fig. 2, 5), :func:`trajectory_termination_scan` (Fig. 9),
 :func:`reward_flatness_scan` (§6), :func:`kappa_2d_scan` and :func:`multimodality_scan` (§10, Fig. 20, 21) and
-:func:`cmaes_first_to_distance` (Fig. 11, §8). Helpers: :func:`interior_optima`, :func:`threshold` (bisection)
-and :func:`transitions` (where a yes/no answer changes along a grid).
+:func:`cmaes_first_to_distance` (Fig. 11, §8). Helpers: :func:`threshold` (bisection) and
+:func:`transitions` (where a yes/no answer changes along a grid). Local optima are counted by the package's one
+rule (:mod:`landscape_gym.analysis.optima`): off the grid border, better than every neighbour, and, where the scan
+names them *refined*, confirmed by :func:`~landscape_gym.analysis.optima.refined_optima`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from landscape_gym.analysis import condition_number, hessian, local_optima, restrict_to_plane
+from landscape_gym.analysis import (
+    condition_number,
+    hessian,
+    local_optima,
+    other_optima,
+    refined_optima,
+    restrict_to_plane,
+)
+from landscape_gym.common.deprecation import renamed_attributes
 from landscape_gym.common.validation import check_array, check_int, check_number
 from landscape_gym.envs.pendulum import PendulumParams, pendulum_step
 from landscape_gym.grid.landscape import evaluate
@@ -24,28 +34,11 @@ from landscape_gym.objectives.pendulum import DEFAULT_INITIAL_ANGLES, PendulumPo
 from landscape_gym.objectives.splines import catmull_rom_matrix
 from landscape_gym.objectives.synthetic import Bimodal, Rastrigin
 
-__all__ = ["cmaes_first_to_distance", "interior_optima", "kappa_2d_scan", "kappa_scan", "multimodality_scan",
-           "policy_false_optimum_scan", "policy_termination_scan", "reward_flatness_scan", "threshold",
+__all__ = ["cmaes_first_to_distance", "kappa_2d_scan", "kappa_scan", "multimodality_scan",
+           "peak_angles", "policy_false_optimum_scan", "policy_termination_scan", "reward_flatness_scan", "threshold",
            "trajectory_multimodality_scan", "trajectory_termination_scan", "transitions"]
 
 FALLEN = np.pi / 2  # |α| beyond which a pendulum counts as fallen (below horizontal)
-
-
-def interior_optima(values: Any, sense: str = "min") -> np.ndarray:
-    """Mask of the strict local optima of a 1D curve or a 2D grid, border points excluded.
-
-    A border point has no neighbour on one side, so a valley running off the grid reads as an optimum there.
-    """
-    arr = check_array(values, "values", finite=False)
-    if arr.ndim == 1:
-        mask = local_optima(arr[None, :], sense)[0]
-    elif arr.ndim == 2:
-        mask = local_optima(arr, sense)
-        mask[:, 0] = mask[:, -1] = False
-    else:
-        raise ValueError(f"`values` should be a 1D curve or a 2D grid. Received shape {arr.shape}")
-    mask[0] = mask[-1] = False
-    return mask
 
 
 def threshold(holds: Callable[[float], bool], low: float, high: float, *, log: bool = True,
@@ -91,7 +84,7 @@ def _first(xs: Sequence[float], flags: Sequence[bool], holds: Callable[[float], 
     return float(xs[0]) if flags[0] else next((t["x"] for t in transitions(xs, flags, holds) if t["to"]), None)
 
 
-def _peak_angles(thetas: np.ndarray, horizon: int, angles: np.ndarray, params: PendulumParams) -> np.ndarray:
+def peak_angles(thetas: np.ndarray, horizon: int, angles: np.ndarray, params: PendulumParams) -> np.ndarray:
     """(len(thetas), len(angles)) largest |α| of P-controller episodes without termination."""
     th = np.repeat(thetas, angles.size)
     alpha, omega = np.tile(angles, thetas.size), np.zeros(th.size)
@@ -158,12 +151,12 @@ def policy_false_optimum_scan(weights: Sequence[float] = tuple(np.logspace(-1, 4
                            "theta_step": float(thetas[1] - thetas[0]),
                            "stabilizing_gain": -0.5 * params.length * params.gravity}
     for T in horizons:
-        falls_at = np.mean(_peak_angles(thetas, T, angles, params) > FALLEN, axis=1) > 0.5
+        falls_at = np.mean(peak_angles(thetas, T, angles, params) > FALLEN, axis=1) > 0.5
 
         def row(w: float, T: int = T, falls_at: np.ndarray = falls_at) -> dict[str, Any]:
             f = PendulumPolicy(T, angles, reward_mode, w=float(w), termination=termination)
             vals = f(thetas[:, None])
-            idx, g = np.flatnonzero(interior_optima(vals, f.sense)), int(np.argmin(_signed(vals, f.sense)))
+            idx, g = np.flatnonzero(local_optima(vals, f.sense)), int(np.argmin(_signed(vals, f.sense)))
             return {"w": float(w), "minima": thetas[idx].round(4).tolist(), "falling": falls_at[idx].tolist(),
                     "global_theta": float(thetas[g]), "global_falls": bool(falls_at[g])}
 
@@ -182,8 +175,8 @@ def policy_false_optimum_scan(weights: Sequence[float] = tuple(np.logspace(-1, 4
 def _policy_optimum(f: PendulumPolicy, thetas: np.ndarray, termination: float) -> dict[str, Any]:
     vals = f(thetas[:, None])
     g = int(np.argmin(vals))
-    term = np.mean(_peak_angles(thetas, f.horizon, f.initial_angles, f.params) > termination, axis=1)
-    idx = np.flatnonzero(interior_optima(vals) & (term > 0.5))  # minima where most episodes terminate
+    term = np.mean(peak_angles(thetas, f.horizon, f.initial_angles, f.params) > termination, axis=1)
+    idx = np.flatnonzero(local_optima(vals) & (term > 0.5))  # minima where most episodes terminate
     best = int(idx[np.argmin(vals[idx])]) if idx.size else None
     return {"global_theta": float(thetas[g]), "global_value": float(vals[g]), "global_terminates": float(term[g]),
             "n_terminating_minima": int(idx.size), "best_terminating_theta": None if best is None else
@@ -234,18 +227,10 @@ def _convex_share(s: np.ndarray) -> float:
     return float(np.mean((fxx >= -tol) & (fyy >= -tol) & (fxx * fyy - fxy**2 >= -tol * tol)))
 
 
-def _separate_optima(f: PendulumTrajectory, ls: Any, n: int = 32) -> int:
-    """Interior grid optima of ``ls`` other than its center from which the straight segment to the center climbs
-    above the optimum's value somewhere (a barrier); the others are grid points along a narrow valley."""
-    i, j = np.nonzero(interior_optima(ls.values, ls.sense))
-    keep = (ls.alpha[i] != 0.0) | (ls.beta[j] != 0.0)
-    i, j = i[keep], j[keep]
-    if not i.size:
-        return 0
-    s = np.unique(np.r_[np.linspace(0.0, 1.0, n)[1:-1], 1.0 - np.geomspace(1e-3, 0.5, 16)])  # dense near the optimum
-    a, b = np.outer(ls.alpha[i], s).reshape(-1, 1), np.outer(ls.beta[j], s).reshape(-1, 1)
-    seg = _signed(f(f.center + a * ls.plane.u + b * ls.plane.v), f.sense).reshape(i.size, s.size)
-    return int(np.sum(seg.max(axis=1) > _signed(ls.values[i, j], f.sense)))
+def _other_optima(f: PendulumTrajectory, ls: Any) -> int:
+    """The refined local optima of ``ls`` besides the one at its center (:func:`other_optima`): separate
+    basins, where the grid's other optima are points along a narrow valley that refinement slides off."""
+    return len(other_optima(refined_optima(f, ls), ls))
 
 
 def _slice_stats(f: PendulumTrajectory, extent: float, resolution: int, seed: int, n_rays: int) -> dict[str, Any]:
@@ -255,7 +240,7 @@ def _slice_stats(f: PendulumTrajectory, extent: float, resolution: int, seed: in
     a, b = np.outer(np.cos(ang), r).reshape(-1, 1), np.outer(np.sin(ang), r).reshape(-1, 1)
     rays = _signed(f(f.center + a * plane.u + b * plane.v).reshape(n_rays, r.size), f.sense)
     tol = 1e-9 * float(np.abs(rays).max())
-    return {"grid_optima": int(interior_optima(ls.values, ls.sense).sum()), "separate_optima": _separate_optima(f, ls),
+    return {"grid_optima": int(local_optima(ls.values, ls.sense).sum()), "other_optima": _other_optima(f, ls),
             "rays_rising": float(np.mean(np.all(np.diff(rays, axis=1) >= -tol, axis=1))),
             "convex_share": _convex_share(_signed(ls.values, ls.sense))}
 
@@ -264,17 +249,17 @@ def trajectory_multimodality_scan(horizons: Sequence[int] = (10, 20, 50, 100, 20
                                   extents: Sequence[float] = (0.5, 2.0, 8.0), *, seeds: Sequence[int] = (0, 1, 2, 3),
                                   resolution: int = 51) -> dict[str, Any]:
     """Torque-action trajectory slices through the optimum per T, extent and cost/reward (§4, Fig. 2, 5, 8): the
-    interior grid optima and the separate ones (behind a barrier, see :func:`trajectory_termination_scan`),
-    summed over ``seeds``."""
+    grid's local optima (``grid_optima``) and the refined ones besides the center (``other_optima``, see
+    :func:`trajectory_termination_scan`), summed over ``seeds``."""
     out: dict[str, Any] = {"seeds": list(seeds), "extents": [float(e) for e in extents]}
     for T, mode in ((T, m) for T in horizons for m in ("cost", "reward")):
         f, rows = PendulumTrajectory(T, "torque", mode), out.setdefault(f"{mode}_T{T}", [])
         for e in extents:
             lss = [evaluate(f, random_plane(f.center, seed=s), extent=float(e), resolution=resolution,
                             batch_size=resolution**2) for s in seeds]
-            rows.append({"extent": float(e), "grid_optima": sum(int(interior_optima(ls.values, ls.sense).sum())
+            rows.append({"extent": float(e), "grid_optima": sum(int(local_optima(ls.values, ls.sense).sum())
                                                                 for ls in lss),
-                         "separate_optima": sum(_separate_optima(f, ls) for ls in lss)})
+                         "other_optima": sum(_other_optima(f, ls) for ls in lss)})
     return out
 
 
@@ -282,12 +267,12 @@ def trajectory_termination_scan(bonuses: Sequence[float] = (0.0, 0.1, 0.3, 1.0, 
                                 horizon: int = 100, termination: float = 2.0, extent: float = 4.0,
                                 resolution: int = 51, seed: int = 0, n_rays: int = 64) -> dict[str, Any]:
     """Torque trajectory slices with and without termination (§7, Fig. 9), centred on the optimum. Per variant:
-    ``grid_optima`` (interior local optima of a ``resolution``² slice), ``separate_optima`` (those, the center
-    excluded, behind a barrier on the straight way to the center), ``rays_rising`` (the share of ``n_rays`` rays
+    ``grid_optima`` (the local optima of a ``resolution``² slice), ``other_optima`` (those that survive
+    refinement, the one at the center excluded: separate basins), ``rays_rising`` (the share of ``n_rays`` rays
     out of the center along which the objective never gets better) and ``convex_share`` (locally convex share).
 
-    ``bonus_no_separate_optima`` / ``bonus_all_rays_rise``: the least alive bonus (bisection) at which the slice
-    with termination has no separate optimum / every ray rises.
+    ``bonus_no_other_optima`` / ``bonus_all_rays_rise``: the least alive bonus (bisection) at which the slice
+    with termination has no optimum besides the center / every ray rises.
     """
     def stats(reward_mode: str, term: float | None, bonus: float = 0.0) -> dict[str, Any]:
         f = PendulumTrajectory(horizon, "torque", reward_mode, termination=term, alive_bonus=float(bonus))
@@ -298,7 +283,7 @@ def trajectory_termination_scan(bonuses: Sequence[float] = (0.0, 0.1, 0.3, 1.0, 
                            "reward_termination": stats("reward", termination),
                            "cost_termination": [{"bonus": float(b), **stats("cost", termination, b)} for b in bonuses]}
     top = float(max(bonuses))
-    out["bonus_no_separate_optima"] = threshold(lambda b: stats("cost", termination, b)["separate_optima"] == 0,
+    out["bonus_no_other_optima"] = threshold(lambda b: stats("cost", termination, b)["other_optima"] == 0,
                                                 1e-2, top, steps=8)
     out["bonus_all_rays_rise"] = threshold(lambda b: stats("cost", termination, b)["rays_rising"] == 1.0,
                                            1e-2, top, steps=8)
@@ -370,7 +355,7 @@ def multimodality_scan(dims: Sequence[int] = (2, 10, 100, 1000), seeds: Sequence
     for name, (cls, kw, norm) in cases.items():
         out[name] = []
         for f in (cls(d, **kw) for d in dims):
-            n = [int(interior_optima(evaluate(f, random_plane(f.center, seed=s, normalization=norm), extent=extent,
+            n = [int(local_optima(evaluate(f, random_plane(f.center, seed=s, normalization=norm), extent=extent,
                                               resolution=resolution, batch_size=resolution**2).values, f.sense).sum())
                  for s in seeds]
             out[name].append(float(np.median(n)))
@@ -396,3 +381,7 @@ def cmaes_first_to_distance(results: dict[str, Any], threshold_distance: float =
         out["first"][horizon] = sorted(f for f, g in reached.items() if g == min(reached.values()))
     return out
 
+
+__getattr__ = renamed_attributes(__name__, {"interior_optima": (
+    local_optima, "landscape_gym.analysis.local_optima (which leaves the grid border out, as interior_optima did)")},
+    since="0.3")
