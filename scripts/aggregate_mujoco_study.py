@@ -10,9 +10,10 @@ Reads every finished run of the sweep folder (``landscape_gym.studies.mujoco.loa
   normalized to [0, 1] per env and horizon over all runs and methods.
 - ``figNN_landscapes_<env>.png`` (22 Hopper, 23 HalfCheetah, 24 Walker2d, 25 Humanoid): rows = method,
   columns = horizon, the final landscape of the first seed, blurred as the run's ``landscape.blur`` says.
-- ``study_summary.json``: per run its numbers, the table per env x method x horizon (mean ± std of the final
-  best return, raw and normalized, runs, seconds, simulated steps), and the conclusion sentence; the table and
-  the sentence are printed.
+- ``study_summary.json``: per run its numbers, the table per env x method x horizon (whether the method optimizes a
+  policy, mean ± std of the final best return, raw and normalized, runs, seconds, simulated steps), policy
+  optimization's advantage per horizon and whether it grows, and the conclusion sentence; the table and the
+  sentence are printed.
 """
 
 from __future__ import annotations
@@ -27,9 +28,11 @@ from landscape_gym.plotting import save_figure
 from landscape_gym.studies.mujoco import (
     FIGURE_NUMBER,
     NORMALIZATION_TEXT,
+    advantage_grows,
     fig18_conclusion,
     landscape_grid,
     load_sweep,
+    policy_advantages,
     progress_figure,
     study_table,
 )
@@ -88,6 +91,8 @@ def main(argv: list[str] | None = None) -> None:
                   "horizon_steps": r.horizon_steps, "seed": r.seed, "best_return": r.best_return,
                   "simulated_steps": r.simulated_steps, "seconds": r.seconds} for r in records],
         "table": table, "conclusion": conclusion, "run_seconds_total": sum(r.seconds for r in records),
+        "advantages": [{"horizon": h, "advantage": a} for h, a in policy_advantages(records)],
+        "advantage_grows": advantage_grows(policy_advantages(records)),
     }
     (out / "study_summary.json").write_text(json.dumps(summary, indent=2, default=float))
     print(table_text(table))

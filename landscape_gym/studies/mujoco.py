@@ -31,8 +31,9 @@ from matplotlib.figure import Figure
 
 from landscape_gym.plotting import Band, band_figure, landscape_grid_figure
 
-__all__ = ["FIGURE_NUMBER", "NORMALIZATION_TEXT", "RunRecord", "best_so_far_on", "fig18_conclusion", "horizon_text",
-           "landscape_grid", "load_sweep", "method_label", "normalized_bands", "progress_figure", "study_table"]
+__all__ = ["FIGURE_NUMBER", "NORMALIZATION_TEXT", "RunRecord", "advantage_grows", "best_so_far_on", "fig18_conclusion",
+           "horizon_text", "landscape_grid", "load_sweep", "method_label", "normalized_bands", "policy_advantages",
+           "progress_figure", "study_table"]
 
 FIGURE_NUMBER: dict[str, int] = {"hopper": 22, "halfcheetah": 23, "walker2d": 24, "humanoid": 25}
 """The supplement's figure of each env's landscapes (Fig. 22–25)."""
@@ -330,8 +331,9 @@ def _mean_std(values: Sequence[float]) -> tuple[float, float]:
 
 
 def study_table(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
-    """One row per env × method × horizon: runs, the final best return (raw and normalized per env and horizon)
-    as mean and std over the runs, wall seconds (mean per run, total) and simulated steps (mean per run)."""
+    """One row per env × method × horizon: whether the method optimizes a policy, runs, the final best return (raw
+    and normalized per env and horizon) as mean and std over the runs, wall seconds (mean per run, total) and
+    simulated steps (mean per run)."""
     ranges = _ranges(records)
     groups: dict[tuple[str, str, tuple[int, float]], list[RunRecord]] = defaultdict(list)
     for r in records:
@@ -343,7 +345,8 @@ def study_table(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
         norm = [float(_normalize(np.asarray([r.best_return]), ranges[env, h])[0]) if (env, h) in ranges
                 else math.nan for r in runs]
         (raw_mean, raw_std), (norm_mean, norm_std) = _mean_std(raw), _mean_std(norm)
-        table.append({"env": env, "env_id": runs[0].env_id, "method": method, "horizon": horizon_text(runs[0]),
+        table.append({"env": env, "env_id": runs[0].env_id, "method": method, "policy": runs[0].policy,
+                      "horizon": horizon_text(runs[0]),
                       "horizon_s": runs[0].horizon_s, "horizon_steps": runs[0].horizon_steps, "runs": len(runs),
                       "best_return_mean": raw_mean, "best_return_std": raw_std,
                       "normalized_mean": norm_mean, "normalized_std": norm_std,
@@ -370,20 +373,30 @@ def _per_horizon_means(records: Sequence[RunRecord]) -> list[tuple[str, dict[str
     return out
 
 
+def policy_advantages(records: Sequence[RunRecord]) -> list[tuple[str, float]]:
+    """Per horizon (sorted) that has both kinds: policy optimization's advantage, its best method's mean normalized
+    final best return minus the best trajectory method's (``("5 s", 0.88)``)."""
+    policy = {r.method for r in records if r.policy}
+    return [(h, max(v for m, v in ms.items() if m in policy) - max(v for m, v in ms.items() if m not in policy))
+            for h, ms in _per_horizon_means(records)
+            if any(m in policy for m in ms) and any(m not in policy for m in ms)]
+
+
+def advantage_grows(advantages: Sequence[tuple[str, float]]) -> bool:
+    """Whether policy optimization's advantage rises from every horizon to the next (at least two horizons)."""
+    return len(advantages) >= 2 and all(b[1] > a[1] for a, b in zip(advantages, advantages[1:], strict=False))
+
+
 def fig18_conclusion(records: Sequence[RunRecord]) -> str:
     """One sentence: per horizon, each method's mean normalized final best return, and whether policy
-    optimization's advantage (its best method's mean minus the best trajectory method's) grows with the horizon
-    (it does when it rises from every horizon to the next)."""
+    optimization's advantage (:func:`policy_advantages`) grows with the horizon (:func:`advantage_grows`)."""
     per_h = _per_horizon_means(records)
-    policy = {r.method for r in records if r.policy}
     means = "; ".join(f"{h}: " + ", ".join(f"{m} {v:.2f}" for m, v in ms.items()) for h, ms in per_h)
-    advantages = [(h, max(v for m, v in ms.items() if m in policy) - max(v for m, v in ms.items() if m not in policy))
-                  for h, ms in per_h if any(m in policy for m in ms) and any(m not in policy for m in ms)]
+    advantages = policy_advantages(records)
     head = f"Mean normalized final best return ({NORMALIZATION_TEXT}) per horizon — {means}"
     if len(advantages) < 2:
         return f"{head}; fewer than two horizons have both a policy and a trajectory method, so no trend is computed."
     diffs = ", ".join(f"{a:+.2f} at {h}" for h, a in advantages)
-    grows = all(b[1] > a[1] for a, b in zip(advantages, advantages[1:], strict=False))
-    verdict = "grows with the horizon" if grows else "does not grow steadily with the horizon"
+    verdict = "grows with the horizon" if advantage_grows(advantages) else "does not grow steadily with the horizon"
     return (f"{head}; policy optimization's advantage (best policy method minus best trajectory method) is {diffs}: "
             f"it {verdict}.")
