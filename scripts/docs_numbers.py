@@ -4,8 +4,8 @@
     python scripts/docs_numbers.py --check                 # exit 1 (and show the diff) if a page is out of date
     python scripts/docs_numbers.py --import-data outputs/gallery   # copy fresh results into docs/data/ first
 
-Every number these pages quote from the pendulum study, the parameter scans or Fig. 11 is written here, from
-the committed data, into a block between two marker comments::
+Every number these pages quote from the pendulum study, the parameter scans, Fig. 11 or the MuJoCo sweeps (Fig.
+17, 18) is written here, from the committed data, into a block between two marker comments::
 
     <!-- docs-numbers:begin NAME -->
     ...generated text...
@@ -22,10 +22,14 @@ The data (docs/data/, each file well under 1 MB):
 - ``summary.json``: ``scripts/pendulum_study.py --out DIR`` (``DIR/summary.json``);
 - ``scans.json``: ``scripts/pendulum_scans.py --out DIR --fig11 FIG11`` (``DIR/scans.json``);
 - ``fig11.json``: ``scripts/fig11_cmaes_pendulum.py --runs 3 --generations 400 --horizons 10 50 100``, its
-  per-generation distances rounded to :data:`FIG11_DIGITS` significant digits (the file is 0.6 MB as written).
+  per-generation distances rounded to :data:`FIG11_DIGITS` significant digits (the file is 0.6 MB as written);
+- ``fig18_scaling.json``, ``fig17_humanoid.json``: the MuJoCo sweeps' ``study_summary.json``
+  (``landscape-gym -m experiment=fig18_scaling``, then ``scripts/aggregate_mujoco_study.py``; the same for
+  ``fig17_humanoid``).
 
-``--import-data DIR`` reads them from ``DIR/pendulum_study``, ``DIR/pendulum_scans`` and ``DIR/fig11`` (the
-layout of ``make gallery``) and refuses a file that holds an absolute path.
+``--import-data DIR`` reads them from ``DIR/pendulum_study``, ``DIR/pendulum_scans``, ``DIR/fig11``,
+``DIR/fig18_scaling`` and ``DIR/fig17_humanoid`` (the layout of ``make gallery``) and refuses a file that holds an
+absolute path.
 """
 
 from __future__ import annotations
@@ -45,7 +49,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
 PAGES = {"findings": ROOT / "docs" / "findings.md", "gallery": ROOT / "docs" / "gallery.md"}
 SOURCES = {"summary.json": "pendulum_study/summary.json", "scans.json": "pendulum_scans/scans.json",
-           "fig11.json": "fig11/fig11.json"}
+           "fig11.json": "fig11/fig11.json", "fig18_scaling.json": "fig18_scaling/study_summary.json",
+           "fig17_humanoid.json": "fig17_humanoid/study_summary.json"}
 """Data file in docs/data/ -> where ``make gallery`` writes it under outputs/gallery/."""
 FIG11_DIGITS = 6
 """Significant digits kept of Fig. 11's per-generation distances in docs/data/fig11.json."""
@@ -120,13 +125,14 @@ def get(doc: dict[str, Any], *path: str | int) -> Any:
 
 
 def load_data(folder: Path = DATA) -> dict[str, dict[str, Any]]:
-    """``{"summary": ..., "scans": ..., "fig11": ...}`` from ``folder``."""
+    """``{"summary": ..., "scans": ..., "fig11": ..., "fig18_scaling": ..., "fig17_humanoid": ...}`` from
+    ``folder``."""
     out = {}
     for name in SOURCES:
         path = folder / name
         if not path.is_file():
             raise FileNotFoundError(f"{path} is missing: run `python scripts/docs_numbers.py --import-data DIR` "
-                                    "after `make gallery` (or the three scripts it names)")
+                                    "after `make gallery` (or the scripts and sweeps it names)")
         out[name.removesuffix(".json")] = json.loads(path.read_text())
     return out
 
@@ -153,7 +159,7 @@ def _round(value: Any, digits: int) -> Any:
 
 
 def import_data(source: Path, folder: Path = DATA) -> list[Path]:
-    """Copy the three result files from ``source`` (the ``outputs/gallery`` layout) into ``folder``."""
+    """Copy the result files of :data:`SOURCES` from ``source`` (the ``outputs/gallery`` layout) into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for name, rel in SOURCES.items():
@@ -175,6 +181,192 @@ def import_data(source: Path, folder: Path = DATA) -> list[Path]:
         (folder / name).write_text(text + "\n")
         written.append(folder / name)
     return written
+
+
+# ---------------------------------------------------------------------------------------------------- MuJoCo
+
+FIG18_LINK = "[fig18_scaling.json](data/fig18_scaling.json)"
+FIG17_LINK = "[fig17_humanoid.json](data/fig17_humanoid.json)"
+HOPPER_ACTUATORS = 3
+"""Hopper-v5's action dimension: sep-CMA-ES optimizes this many numbers per control step."""
+
+
+def _mujoco_table(doc: dict[str, Any]) -> tuple[list[float], list[str], dict[tuple[str, float], dict[str, Any]]]:
+    """The horizons (s), the methods (in the table's order) and the rows by (method, horizon) of a sweep."""
+    rows = {(r["method"], float(r["horizon_s"])): r for r in get(doc, "table")}
+    methods = list(dict.fromkeys(r["method"] for r in doc["table"]))
+    return sorted({h for _, h in rows}), methods, rows
+
+
+def _methods(doc: dict[str, Any], policy: bool) -> list[str]:
+    """The sweep's methods that optimize a policy (``policy``) or a trajectory, in the table's order (the table's
+    ``policy`` flag: ``RunRecord.policy``)."""
+    return list(dict.fromkeys(r["method"] for r in get(doc, "table") if bool(r["policy"]) == policy))
+
+
+def _advantages(doc: dict[str, Any]) -> dict[float, float]:
+    """Per horizon (s): policy optimization's advantage as the sweep's summary has it
+    (``landscape_gym.studies.mujoco.policy_advantages``)."""
+    return {float(a["horizon"].removesuffix(" s")): float(a["advantage"]) for a in get(doc, "advantages")}
+
+
+def _same_runs(doc: dict[str, Any], method: str, h1: float, h2: float) -> bool:
+    """Whether every seed of ``method`` reached the same best return at horizons ``h1`` and ``h2`` (no episode
+    lasted the shorter horizon, so the runs are the same run step for step)."""
+    best = {(r["horizon_s"], r["seed"]): r["best_return"] for r in get(doc, "runs") if r["method"] == method}
+    seeds = {seed for _, seed in best}
+    return bool(seeds) and all(best.get((h1, sd)) == best.get((h2, sd)) is not None for sd in seeds)
+
+
+def _by_horizon(rows: dict[tuple[str, float], dict[str, Any]], methods: Sequence[str], horizons: Sequence[float],
+                key: str, fmt: Callable[[float], str]) -> str:
+    """``a / b / c at 1 s, ...``: each method's ``key`` per horizon."""
+    return ", ".join(" / ".join(fmt(rows[m, h][key]) for m in methods) + f" at {num(h)} s" for h in horizons)
+
+
+def _reproduces(doc: dict[str, Any]) -> bool:
+    """The claim of Fig. 18 at a sweep's scale: policy optimization's advantage grows with the horizon and is
+    positive at the longest one."""
+    adv = _advantages(doc)
+    return bool(get(doc, "advantage_grows")) and bool(adv) and adv[max(adv)] > 0
+
+
+def findings_mujoco_table(d: dict[str, dict[str, Any]]) -> str:
+    """The two MuJoCo rows of the findings table (Fig. 18 and 17)."""
+    f18, f17 = d["fig18_scaling"], d["fig17_humanoid"]
+    h18, m18, r18 = _mujoco_table(f18)
+    h17, m17, r17 = _mujoco_table(f17)
+    a18, a17 = _advantages(f18), _advantages(f17)
+    seeds18, seeds17 = max(r["runs"] for r in f18["table"]), max(r["runs"] for r in f17["table"])
+    raw, spline = next(m for m in m17 if "actions" in m), next(m for m in m17 if "spline" in m)
+    splines_lower = [r17[spline, h]["best_return_mean"] < r17[raw, h]["best_return_mean"] for h in h17]
+    policy_long = a17[max(a17)] > 0
+    verdict17 = ("reproduced" if policy_long and all(splines_lower) else
+                 "partly" if policy_long or any(splines_lower) else "not reproduced")
+    splines_text = ("splines give lower best returns than raw actions at every horizon" if all(splines_lower) else
+                    "splines beat raw actions at every horizon" if not any(splines_lower) else
+                    "splines lower than raw actions at " + ", ".join(
+                        f"{num(h)} s" for h, low in zip(h17, splines_lower, strict=True) if low))
+    grows = bool(f18["advantage_grows"])
+    return "\n".join([
+        "| claim (paper) | verdict | numbers | figure | settings that matter |",
+        "|---|---|---|---|---|",
+        "| Policy optimization scales better with the horizon than trajectory optimization (§9.4, Fig. 18) | "
+        f"{'reproduced (one env, 300k steps)' if _reproduces(f18) else 'not reproduced at this scale'} | Hopper-v5, "
+        f"final best return normalized to [0, 1] per env and horizon over all runs and methods, mean of {seeds18} "
+        f"seeds, {' vs '.join(m18)}: {_by_horizon(r18, m18, h18, 'normalized_mean', fixed).replace(' / ', ' vs ')} "
+        f"(raw: {_by_horizon(r18, m18, h18, 'best_return_mean', num).replace(' / ', ' vs ')}); policy optimization's "
+        f"advantage {' → '.join(_signed_fixed(a) for a in a18.values())}, "
+        f"{'growing' if grows else 'not growing steadily'} with the horizon ({FIG18_LINK}) | fig18_best_return.png, "
+        "fig22_landscapes_hopper.png | `experiment=fig18_scaling`: 300k simulated steps per run for both methods (the "
+        f"paper does not give Fig. 18's budget), {seeds18} seeds (the paper: 10), one env (4), horizons "
+        f"{', '.join(num(h) for h in h18)} s (the paper adds 10 s), returns normalized per horizon (the paper "
+        "normalizes per task over all its runs), sep-CMA-ES on raw actions with σ₀ = 0.5 (the paper: CMA-ES), PPO "
+        "only (the paper adds SAC), SB3 PPO defaults, fixed initial state, 20 Hz (as the paper) |",
+        "| Policy optimization beats trajectory optimization on a humanoid for long horizons; splines give slightly "
+        f"lower rewards than raw actions (§9.4, Fig. 17) | {verdict17} | Humanoid-v5, 100k simulated steps per run, "
+        f"normalized final best return (per horizon over all runs and methods, mean of {seeds17} seeds), "
+        f"{' / '.join(m17)}: {_by_horizon(r17, m17, h17, 'normalized_mean', fixed)} (raw best returns at "
+        f"{num(h17[-1])} s: {' / '.join(num(r17[m, h17[-1]]['best_return_mean']) for m in m17)}); policy "
+        f"optimization's advantage {', '.join(_signed_fixed(a) for a in a17.values())}; {splines_text} "
+        f"({FIG17_LINK}) | fig17_best_return.png, fig25_landscapes_humanoid.png (from the Fig. 17 runs) | "
+        "`experiment=fig17_humanoid`: MuJoCo's Humanoid-v5 at 20 Hz (the paper: the Unity ML-Agents humanoid at 15 "
+        "actions per second), sep-CMA-ES with σ₀ = 0.5 (the paper: LM-MA-ES), horizons "
+        f"{', '.join(num(h) for h in h17)} s (the paper: 1, 3, 5, 10 s), 100k simulated steps per run (the paper: "
+        f"5M), {seeds17} seeds (the paper: 5), returns normalized per horizon (the paper's Fig. 17 shows raw "
+        "rewards; raw values in the numbers column), 4 knots per second, SB3 PPO defaults, fixed initial state |",
+    ])
+
+
+def _signed_fixed(x: float) -> str:
+    return ("+" if x >= 0 else "") + fixed(x)
+
+
+def _rises(values: Sequence[float]) -> bool:
+    return all(b > a for a, b in zip(values, values[1:], strict=False))
+
+
+def findings_fig18(d: dict[str, dict[str, Any]]) -> str:
+    """The paragraph of the section "Policy against trajectory optimization as the horizon grows"."""
+    doc = d["fig18_scaling"]
+    horizons, _, rows = _mujoco_table(doc)
+    traj_row, pol = _methods(doc, policy=False)[0], _methods(doc, policy=True)[0]
+    traj = traj_row.split(",")[0]  # "sep-CMA-ES, actions" -> "sep-CMA-ES" in the prose; the rows keep the label
+    first, later = horizons[0], horizons[1:]
+    adv = _advantages(doc)
+    falls_back = all(rows[traj_row, h]["best_return_mean"] < rows[traj_row, first]["best_return_mean"] for h in later)
+    pol_best = [rows[pol, h]["best_return_mean"] for h in horizons]
+    pol_text = ", ".join(f"{num(v)} at {num(h)} s" for v, h in zip(pol_best, horizons, strict=True))
+    gaps = ", ".join(f"{_signed_fixed(a)} at {num(h)} s" for h, a in adv.items())
+    dims = ", ".join(f"{rows[traj_row, h]['horizon_steps'] * HOPPER_ACTUATORS:,}" for h in horizons)
+    seeds = max(r["runs"] for r in doc["table"])
+    return paragraph(
+        f"`experiment=fig18_scaling` gives each of {traj} (on the raw action sequence: {dims} parameters) and {pol} "
+        f"300,000 simulated steps on Hopper-v5 from its fixed initial state, for horizons of "
+        f"{', '.join(num(h) for h in horizons)} s, {seeds} seeds each. At {num(first)} s "
+        f"{'trajectory optimization wins' if adv[first] < 0 else pol + ' already leads'} (normalized "
+        f"{fixed(rows[traj_row, first]['normalized_mean'])} against {pol}'s "
+        f"{fixed(rows[pol, first]['normalized_mean'])}). At {' and '.join(num(h) + ' s' for h in later)} {traj} "
+        f"reaches best returns of {' and '.join(num(rows[traj_row, h]['best_return_mean']) for h in later)}"
+        + (f", lower than the {num(rows[traj_row, first]['best_return_mean'])} it reached within {num(first)} s: with "
+           "more parameters it does not find the first second's motion again within the budget" if falls_back else "")
+        + (f", while {pol}'s grow with the episode ({pol_text}). " if _rises(pol_best)
+           else f"; {pol}'s best returns are {pol_text}. ")
+        + f"Policy optimization's advantage in normalized return is {gaps}: "
+        + ("it grows with the horizon, and the paper's claim holds at this scale; with " if _reproduces(doc)
+           else "the paper's claim is not shown at this scale; with ")
+        + f"{seeds} seeds, one env and 6 % of the paper's budget, the sizes of the gaps are indicative only. The runs "
+        f"took {num(doc['run_seconds_total'] / 60, 2)} minutes of run time in all ({FIG18_LINK})."
+    )
+
+
+def _fig17_lead(doc: dict[str, Any], horizons: Sequence[float], rows: dict[tuple[str, float], dict[str, Any]],
+                pol: str) -> str:
+    """The sentences of the Fig. 17 paragraph on policy optimization's lead over the horizons."""
+    adv = _advantages(doc)
+    best_traj = {h: max(rows[m, h]["normalized_mean"] for m in _methods(doc, policy=False)) for h in horizons}
+    lead_from = next((h for h in horizons if all(adv[k] > 0 for k in horizons if k >= h)), None)
+    text = (f"{pol} leads from {num(lead_from)} s on ({fixed(rows[pol, lead_from]['normalized_mean'])} against "
+            f"{fixed(best_traj[lead_from])} for the best trajectory method), as in the paper. "
+            if lead_from is not None else f"{pol} does not lead at the longest horizon, unlike the paper. ")
+    short, long = horizons[-2:]
+    if _same_runs(doc, pol, short, long):
+        run = rows[pol, long]
+        text += (f"The {num(short)} s and {num(long)} s {pol} runs are the same run step for step (best return "
+                 f"{num(run['best_return_mean'], 4)} ± {num(run['best_return_std'], 2)} in both): none of their "
+                 f"episodes lasted {num(short)} s, so the horizon never bound")
+        text += (f", and the lead cannot grow from {num(short)} to {num(long)} s "
+                 f"({_signed_fixed(adv[short])} → {_signed_fixed(adv[long])}); seeing the paper's widening gap needs "
+                 "the budget in which a policy stays up that long. " if adv[long] <= adv[short] else
+                 f"; the lead still changes ({_signed_fixed(adv[short])} → {_signed_fixed(adv[long])}) because the "
+                 "trajectory methods' returns do. ")
+    return text
+
+
+def findings_fig17(d: dict[str, dict[str, Any]]) -> str:
+    """The paragraph of the section "The humanoid"."""
+    doc = d["fig17_humanoid"]
+    horizons, methods, rows = _mujoco_table(doc)
+    raw, spline = next(m for m in methods if "actions" in m), next(m for m in methods if "spline" in m)
+    pol = _methods(doc, policy=True)[0]
+    splines_win = [rows[spline, h]["best_return_mean"] > rows[raw, h]["best_return_mean"] for h in horizons]
+    text = (
+        "`experiment=fig17_humanoid` runs sep-CMA-ES on the raw action sequence, sep-CMA-ES on Catmull-Rom knots, 4 "
+        f"per second, and {pol} on Humanoid-v5 for {', '.join(num(h) for h in horizons)} s, 100,000 simulated steps "
+        f"each, {max(r['runs'] for r in doc['table'])} seeds. " + _fig17_lead(doc, horizons, rows, pol)
+    )
+    if all(splines_win):
+        text += ("Unlike the paper, splines beat raw actions at every horizon ("
+                 f"{' / '.join(fixed(rows[spline, h]['normalized_mean']) for h in horizons)} against "
+                 f"{' / '.join(fixed(rows[raw, h]['normalized_mean']) for h in horizons)}): with a fixed budget of "
+                 "simulated steps, 4 knots a second cut the dimension four- to fivefold. ")
+    elif not any(splines_win):
+        text += "As in the paper, splines give lower best returns than raw actions at every horizon. "
+    else:
+        text += ("Splines beat raw actions at " + ", ".join(f"{num(h)} s" for h, w in zip(horizons, splines_win,
+                 strict=True) if w) + " and lose at the others. ")
+    text += f"The runs took {num(doc['run_seconds_total'] / 60, 2)} minutes of run time in all ({FIG17_LINK})."
+    return paragraph(text)
 
 
 # ---------------------------------------------------------------------------------------------------- blocks
@@ -221,7 +413,7 @@ def findings_table(d: dict[str, dict[str, Any]]) -> str:
     po = get(s, "policy_optimum_T", "200")
     tm = get(sc, "trajectory_multimodality")
     grid = [tm[f"cost_T{T}"][0]["grid_optima"] for T in (10, 200)]
-    sep = sum(r["separate_optima"] for key, rows in tm.items() if key.startswith(("cost_T", "reward_T")) for r in rows)
+    sep = sum(r["other_optima"] for key, rows in tm.items() if key.startswith(("cost_T", "reward_T")) for r in rows)
     wide = get(s, "figures", "fig02_random_slices", "local_optima", "fig02_T200_seed3_wide")
     pair = max((m for m in wide if m[2] > 0), key=lambda m: m[0])  # the one with α > 0 of the mirror pair
     tt = get(sc, "trajectory_termination")
@@ -297,10 +489,11 @@ def findings_table(d: dict[str, dict[str, Any]]) -> str:
         f"{_falling_at_w1(fo)} (`policy_false_optimum.<T>.n_minima_at_w1`, `.rows`) | fig06_policy_T.png | T; θ "
         f"range and step ({num(fo['theta_step'])}) |",
         "| Trajectory landscapes grow multimodal with T (§4, Fig. 2, 5) | partly | "
-        f"{'no' if sep == 0 else sep} separate local optim{'um' if sep == 0 else 'a'} in any torque slice, cost or "
+        f"{'no' if sep == 0 else sep} local optim{'um' if sep == 0 else 'a'} besides the optimum in any torque "
+        "slice, cost or "
         f"reward, T = 10–200 at extents {', '.join('±' + num(e) for e in tm['extents'])} ({len(tm['seeds'])} seeds "
-        f"each; the grid optima that appear, {grid[0]} → {grid[1]} as T grows at ±{num(tm['extents'][0])}, all lie "
-        "along the narrow valley: "
+        f"each; the grid's candidates, {grid[0]} → {grid[1]} as T grows at ±{num(tm['extents'][0])}, all lie "
+        "along the narrow valley and refinement slides off them: "
         "`trajectory_multimodality`), nor at T = 100 up to ±50; at T = 200 and ±25 one of four planes (seed 3) "
         f"crosses a mirror-image pair of separate minima, cost {num(pair[2])} at (α, β) = "
         f"±({num(pair[0])}, {num(pair[1])}), {num(math.hypot(pair[0], pair[1]))} from the optimum (cost 0): falling "
@@ -313,14 +506,14 @@ def findings_table(d: dict[str, dict[str, Any]]) -> str:
         f"±{num(tt['extent'])} (the figure shows ±{num(fig09['extents']['zoomed'])} and "
         f"±{num(fig09['extents']['wide'])}; "
         f"its ±{num(fig09['extents']['wide'])} panel marks the {fig09_marked} minima checked by refinement): "
-        f"separate optima {tt['cost']['separate_optima']} → "
-        f"{no_bonus['separate_optima']} with termination, rays out of the optimum that only rise "
+        f"optima besides the optimum {tt['cost']['other_optima']} → "
+        f"{no_bonus['other_optima']} with termination (refined), rays out of the optimum that only rise "
         f"{pct(tt['cost']['rays_rising'])} → {pct(no_bonus['rays_rising'])}; reward: convex share (of −reward) "
         f"{fixed(tt['reward']['convex_share'])} → {fixed(tt['reward_termination']['convex_share'])} with "
-        f"termination; the bonus removes the separate optima from {num(tt['bonus_no_separate_optima'])} and makes "
+        f"termination; the bonus removes those optima from {num(tt['bonus_no_other_optima'])} and makes "
         f"every ray rise from {num(tt['bonus_all_rays_rise'])} (`trajectory_termination`) | fig09_termination.png, "
-        f"scan_alive_bonus.png | alive bonus; termination threshold {num(tt['termination'])} (the bonus needed is ≈ "
-        f"{num(tt['termination'])}², the largest state cost a surviving step can have) |",
+        f"scan_alive_bonus.png | alive bonus; termination threshold {num(tt['termination'])} (every ray rises from "
+        f"a bonus of about {num(tt['termination'])}², the largest state cost a surviving step can have) |",
         "| Termination with costs creates a terminate-early local minimum (θ = 0.5); an alive bonus or rewards remove "
         f"it (§7, Fig. 10) | partly | w = 1: the terminate-early local minimum is at θ = {fixed(term_opt, 3)} (the "
         f"global optimum: θ = {fixed(po['theta'], 3)}, cost {num(po['value'])}), the paper's θ = 0.5 "
@@ -460,7 +653,8 @@ def findings_curvature(d: dict[str, dict[str, Any]]) -> str:
         f"({num(kt[first])} → {num(kt[last])} for torques, {num(ka[first])} → {num(ka[last])} for\ntarget angles) is "
         "seen without any gradient code (`summary.json: kappa_lanczos`). The cost is about "
         f"{'/'.join(map(str, calls))} objective calls of\n4T + 2 points each from T = 50 on, more on the clustered "
-        f"spectrum of target angles at T = 200 ({kl['target_angle']['200']['n_calls_fd']} calls)."
+        f"spectrum of target angles at T = 200 ({kl['target_angle']['200']['n_calls_fd']} calls in this run; there the "
+        "count varies from run to run, since SciPy's ARPACK draws restart vectors of its own)."
     )
 
 
@@ -572,7 +766,7 @@ def _t50(fo: dict[str, Any]) -> str:
 def findings_multimodality(d: dict[str, dict[str, Any]]) -> str:
     """The paragraph "Multimodality of trajectory slices (§4, Fig. 2, 5)"."""
     s, tm = d["summary"], get(d["scans"], "trajectory_multimodality")
-    sep = sum(r["separate_optima"] for key, rows in tm.items() if key.startswith(("cost_T", "reward_T")) for r in rows)
+    sep = sum(r["other_optima"] for key, rows in tm.items() if key.startswith(("cost_T", "reward_T")) for r in rows)
     grid = [tm[f"cost_T{T}"][0]["grid_optima"] for T in (10, 200)]
     fig02 = get(s, "figures", "fig02_random_slices")
     lo = fig02["local_optima"]
@@ -580,12 +774,16 @@ def findings_multimodality(d: dict[str, dict[str, Any]]) -> str:
     pair = max((m for m in lo["fig02_T200_seed3_wide"] if m[2] > 0), key=lambda m: m[0])
     return paragraph(
         f"**Multimodality of trajectory slices (§4, Fig. 2, 5).** {'None' if sep == 0 else sep} of the torque-action "
-        "slices through the optimum has\na separate local optimum, for cost or reward, T = 10 to 200, extents "
+        "slices through the optimum has\na local optimum besides the optimum, for cost or reward, T = 10 to 200, "
+        "extents "
         f"±{num(tm['extents'][0])} to ±{num(tm['extents'][-1])}, {len(tm['seeds'])} random planes each\n"
-        f"(`trajectory_multimodality`). The 8-neighbour count does grow with T ({grid[0]} → {grid[1]} over four slices "
-        "at ±0.5), but every one of\nthose points lies on the narrow valley of the ill-conditioned optimum and the "
-        "objective falls from it straight\ntoward the center: an effect of sampling a thin diagonal valley on a grid, "
-        "not of separate basins. Separate basins exist\nonly far out and at long horizons: the study's wide T = 200 "
+        f"(`trajectory_multimodality`; the package's one rule: off the grid border, better than every neighbour, and "
+        "still the best point when the grid is refined around it). The grid's count before refinement does grow "
+        f"with T ({grid[0]} → {grid[1]} over four slices "
+        "at ±0.5), but every one of\nthose points lies on the narrow valley of the ill-conditioned optimum, and a "
+        "finer grid around it slides off along the valley\ntoward the center: an effect of sampling a thin diagonal "
+        "valley on a grid, not of separate basins. Separate basins exist\nonly far out and at long horizons: the "
+        "study's wide T = 200 "
         f"row (±{num(fig02['extents']['wide_T200'])}) crosses, on one of its four planes, a\nmirror-image pair of "
         f"minima {num(math.hypot(pair[0], pair[1]))} from the optimum with cost {num(pair[2])}, the two ways of "
         "letting "
@@ -747,8 +945,9 @@ def gallery_fig09(d: dict[str, dict[str, Any]]) -> str:
     no_bonus = next(r for r in tt["cost_termination"] if r["bonus"] == 0.0)
     return _gallery_line(f"{SUMMARY_LINK}, {SCANS_LINK}", f"the ±{num(fig['extents']['wide'])} cost panel with "
                          f"termination marks {len(fig['local_optima']['fig09_cost__termination_wide'])} minima; at "
-                         f"±{num(tt['extent'])} termination gives {no_bonus['separate_optima']} separate optima "
-                         f"(none without), which an alive bonus of {num(tt['bonus_no_separate_optima'])} or more "
+                         f"±{num(tt['extent'])} termination gives {no_bonus['other_optima']} optima besides the "
+                         "optimum "
+                         f"(none without), which an alive bonus of {num(tt['bonus_no_other_optima'])} or more "
                          "removes (`trajectory_termination`).")
 
 
@@ -827,6 +1026,23 @@ def gallery_scan_bonus(d: dict[str, dict[str, Any]]) -> str:
                          f"{num(pt['bonus_back'], 2)} (w = {num(pt['bonus_w'])}).")
 
 
+def _gallery_mujoco(doc: dict[str, Any], link: str) -> str:
+    horizons, methods, rows = _mujoco_table(doc)
+    means = "; ".join(f"{num(h)} s: " + ", ".join(f"{m} {fixed(rows[m, h]['normalized_mean'])}" for m in methods)
+                      for h in horizons)
+    gaps = ", ".join(f"{_signed_fixed(a)} at {num(h)} s" for h, a in _advantages(doc).items())
+    return _gallery_line(link, f"mean normalized final best return per horizon — {means}; policy optimization's "
+                         f"advantage {gaps}.")
+
+
+def gallery_fig18(d: dict[str, dict[str, Any]]) -> str:
+    return _gallery_mujoco(d["fig18_scaling"], FIG18_LINK)
+
+
+def gallery_fig17(d: dict[str, dict[str, Any]]) -> str:
+    return _gallery_mujoco(d["fig17_humanoid"], FIG17_LINK)
+
+
 GALLERY: dict[str, Callable[[dict[str, dict[str, Any]]], str]] = {
     "fig02_random_slices": gallery_fig02, "fig04_policy_w": gallery_fig04, "fig05_torque": gallery_fig05,
     "fig06_policy_T": gallery_fig06, "fig07_target_angle": gallery_fig07, "fig08_reward": gallery_fig08,
@@ -834,6 +1050,7 @@ GALLERY: dict[str, Callable[[dict[str, dict[str, Any]]], str]] = {
     "kappa_lanczos_vs_dense": gallery_kappa_lanczos, "fig19_isosurfaces": gallery_fig19,
     "fig20_quadratic": gallery_fig20, "fig21_multimodal": gallery_fig21, "fig11": gallery_fig11,
     "scan_policy_optimum": gallery_scan_policy, "scan_alive_bonus": gallery_scan_bonus,
+    "fig18_best_return": gallery_fig18, "fig17_best_return": gallery_fig17,
 }
 """Figure (its file's stem, as in the gallery's headings) -> its numbers line."""
 
@@ -863,6 +1080,9 @@ BLOCKS: dict[str, tuple[str, Callable[[dict[str, dict[str, Any]]], str]]] = {
     "findings-multimodality": ("findings", findings_multimodality),
     "findings-termination": ("findings", findings_termination),
     "findings-cmaes": ("findings", findings_cmaes),
+    "findings-mujoco-table": ("findings", findings_mujoco_table),
+    "findings-fig18": ("findings", findings_fig18),
+    "findings-fig17": ("findings", findings_fig17),
     **{f"gallery-{stem}": ("gallery", build) for stem, build in GALLERY.items()},
 }
 """Block name -> (page, function of the data giving the block's text)."""

@@ -194,3 +194,22 @@ def test_the_curvature_table_of_analysis_md_matches_a_rerun():
     assert float(bound) == pytest.approx(r.relative_errors[0], rel=0.05)
     assert float(resolvable) == pytest.approx(r.resolvable_kappa, rel=0.05)
     assert round(r.resolvable_kappa / r.kappa) == 12
+
+
+def test_the_mujoco_verdicts_follow_the_data(dn, data):
+    """The Fig. 18 verdict needs policy optimization's advantage to grow with the horizon *and* to be positive at the
+    longest one; the Fig. 18 paragraph says PPO's returns grow only where they do."""
+    changed = copy.deepcopy(data)
+    f18 = changed["fig18_scaling"]
+    f18["advantage_grows"], f18["advantages"] = True, [
+        {"horizon": a["horizon"], "advantage": -1.0 + 0.1 * i} for i, a in enumerate(f18["advantages"])]
+    assert "| not reproduced at this scale |" in dn.findings_mujoco_table(changed)  # grows, but never positive
+    f18["advantages"] = [{"horizon": a["horizon"], "advantage": 0.5 - 0.1 * i}
+                         for i, a in enumerate(f18["advantages"])]
+    f18["advantage_grows"] = False
+    assert "| not reproduced at this scale |" in dn.findings_mujoco_table(changed)  # positive, shrinking
+    for row in f18["table"]:
+        if row["policy"]:
+            row["best_return_mean"] = 100.0 - row["horizon_s"]  # falls with the horizon
+    text = dn.findings_fig18(changed)
+    assert "grow with the episode" not in text and "best returns are" in text
