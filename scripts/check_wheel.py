@@ -8,7 +8,8 @@ Every test of the suite runs on the editable install of the checkout, which cann
 ``check-wheel-contents`` (the ``dev`` extra):
 
 1. builds the sdist and the wheel (``python -m build``: the wheel from the sdist, so the sdist is complete too)
-   and checks both with ``twine check`` and the wheel with ``check-wheel-contents``;
+   from a copy of the checkout's files (:func:`tracked_copy`: nothing is written into the checkout) and
+   checks both with ``twine check`` and the wheel with ``check-wheel-contents``;
 2. creates a fresh virtual environment in a temporary folder outside the checkout, installs ``torch==2.13.0``
    (the CPU build) and then the wheel with its dependencies;
 3. from another temporary folder, with the checkout nowhere on ``sys.path``: imports every module of the installed
@@ -73,8 +74,32 @@ def readme_snippets(readme: Path) -> list[str]:
     return re.findall(r"^```python\n(.*?)^```", readme.read_text(), flags=re.S | re.M)
 
 
+def tracked_copy(dest: Path) -> Path:
+    """The checkout's files that git does not ignore (``git ls-files -co --exclude-standard``: tracked, and new
+    ones not yet added) copied into ``dest``: what a commit of the working tree would hold.
+
+    Building from it keeps the build's by-products (``landscape_gym.egg-info``, ``build/``) out of the checkout,
+    where a stale ``egg-info`` would give ``landscape_gym.__version__`` of an earlier version to anything run from
+    the checkout's root, and keeps ignored files (outputs, caches) out of the sdist. Without git (an unpacked
+    sdist) the files are the folder's own.
+    """
+    try:
+        listed = subprocess.run(["git", "-C", str(REPO), "ls-files", "-co", "--exclude-standard", "-z"],
+                                capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        shutil.copytree(REPO, dest, ignore=shutil.ignore_patterns("*.egg-info", "build", "dist", ".venv*"))
+        return dest
+    for name in filter(None, listed.decode().split("\0")):
+        src = REPO / name
+        if src.is_file():  # a tracked file deleted in the working tree is listed too
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+    return dest
+
+
 def build(dist: Path) -> tuple[Path, Path]:
-    run("build sdist and wheel", [sys.executable, "-m", "build", "--outdir", str(dist), str(REPO)], cwd=REPO)
+    source = tracked_copy(dist.parent / "source")
+    run("build sdist and wheel", [sys.executable, "-m", "build", "--outdir", str(dist), str(source)], cwd=source)
     (wheel,) = dist.glob("landscape_gym-*.whl")
     (sdist,) = dist.glob("landscape_gym-*.tar.gz")
     run("twine check", [sys.executable, "-m", "twine", "check", "--strict", str(wheel), str(sdist)], cwd=dist)

@@ -21,14 +21,21 @@ def _one_torch_thread():
 
 @pytest.fixture(scope="session")
 def wheel_file(tmp_path_factory):
-    """The project built as a wheel (``pip wheel``, no dependencies), once per session."""
+    """The project built as a wheel (``pip wheel``, no dependencies), once per session, from a copy of the
+    checkout's files that git does not ignore (``scripts/check_wheel.py``'s ``tracked_copy``), so that the build
+    writes no ``egg-info`` or ``build/`` into the checkout."""
+    import importlib.util
     import subprocess
     import sys
     from pathlib import Path
 
     repo = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("check_wheel", repo / "scripts" / "check_wheel.py")
+    check_wheel = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(check_wheel)
+    source = check_wheel.tracked_copy(tmp_path_factory.mktemp("source"))
     wheels = tmp_path_factory.mktemp("wheels")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(repo)],
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(source)],
                    check=True, capture_output=True, text=True)
     (wheel,) = wheels.glob("landscape_gym-*.whl")
     return wheel
